@@ -2,16 +2,18 @@
 
     python bench/bench_frames.py [--reps 7] [--no-save]
 
-Frames: a 240-frame animation of one hand keyed on its 36 tendons every 8 frames, stepped
-with ``scene.frame_set()`` and the extension's handlers posing it, against the *same motion
-baked* onto the bones (rotation_euler keyed on every frame, 57 F-curves) with the
-extension's handlers removed. Both hands live in one scene, each in its own collection; the
-one not measured is excluded from the view layer. Runs are interleaved and repeated; the
-figure is the median per frame. The handlers memoise poses per rig (a pure function of the
-values), so a repeated run is a looping playback; a "cold" run empties the memo first, as
-on the first playback. A third run tags the posed object with a geometry update
-('DATA', what a pose bone's RNA update sends) instead of the transform update the add-on
-sends, to show what that choice saves.
+Frames: a 240-frame animation of one hand (bones only, then the shipped skinned hand) keyed
+on its 36 tendons every 8 frames, stepped with ``scene.frame_set()`` and the extension's
+handlers posing it, against the *same motion baked* onto the bones (rotation_euler keyed
+on every frame, 57 F-curves) with the extension's handlers removed. Both hands live in one
+scene, each in its own collection; the one not measured is excluded from the view layer.
+Runs are interleaved and repeated; the figure is the median per frame. The handlers
+memoise poses per rig (a pure function of the values) and the values read at each frame
+(the pre handler's predictions), so a repeated run is a looping playback; a "cold" run
+empties both first, as on the first playback. For the bones-only hand a third run tags the
+posed object with a geometry update ('DATA', what a pose bone's RNA update sends) instead
+of the transform update the add-on sends, to show what that choice saves, and a fourth
+runs without the pre handler, to show what its predictions save.
 
 Slider: one tendon move through the property update (cascade, all tendons of the digit
 written back, move log, bones written) against a bare set of a float property without an
@@ -36,7 +38,7 @@ from _results import entry  # noqa: E402
 from _results import merge as merge_results  # noqa: E402
 
 import tendon_hand  # noqa: E402
-from tendon_hand import anim, handlers, posing, rig, rigdata  # noqa: E402
+from tendon_hand import anim, assets, handlers, posing, rig, rigdata  # noqa: E402
 from tendon_hand.core.anatomy import DIGITS, tendons  # noqa: E402
 from tendon_hand.core.spec import default_spec  # noqa: E402
 from tendon_hand.operators.key_hand import key_all_tendons  # noqa: E402
@@ -53,9 +55,27 @@ def collection(name):
     return coll
 
 
-def animated_hand():
+def new_hand(name, skinned):
+    """A bones-only hand, or the shipped skinned hand (armature + mesh), in collection ``name``."""
+    coll = collection(name)
+    if not skinned:
+        return rig.build_armature(default_spec(), "R", name=name, collection=coll)
+    layer = bpy.context.view_layer.layer_collection.children[coll.name]
+    bpy.context.view_layer.active_layer_collection = layer
+    return assets.append_default_hand(bpy.context, "R")
+
+
+def strip_rig(arm):
+    """Make ``arm`` plain bones, not a tendon rig the handlers would pose."""
+    if "tendon_hand" in arm:
+        del arm["tendon_hand"]
+    if bpy.app.version >= (5, 0, 0):
+        arm.tendon_hand.spec_toml = ""
+
+
+def animated_hand(skinned):
     """A hand keyed on all tendons every KEY_EVERY frames with random (seeded) values."""
-    obj = rig.build_armature(default_spec(), "R", name="Tendon", collection=collection("A"))
+    obj = new_hand("A", skinned)
     arm = obj.data
     rng = np.random.default_rng(11)
     for frame in range(1, FRAMES + 1, KEY_EVERY):
@@ -67,10 +87,10 @@ def animated_hand():
     return obj
 
 
-def baked_copy(source):
+def baked_copy(source, skinned):
     """A second hand with ``source``'s motion keyed straight onto its bone rotations."""
-    obj = rig.build_armature(default_spec(), "R", name="Baked", collection=collection("B"))
-    del obj.data["tendon_hand"]  # plain bones: not a tendon rig the handlers would pose
+    obj = new_hand("B", skinned)
+    strip_rig(obj.data)
     scene = bpy.context.scene
     for frame in range(1, FRAMES + 1):
         scene.frame_set(frame)
@@ -123,18 +143,25 @@ def time_frames():
     return (time.perf_counter() - start) / FRAMES
 
 
-def bench_frames(reps):
-    tendon = animated_hand()
-    baked = baked_copy(tendon)
+def bench_frames(reps, skinned=False):
+    tendon = animated_hand(skinned)
+    baked = baked_copy(tendon, skinned)
     all_handlers = [n for n, _ in handlers._HANDLERS]
-    runs = {"tendon": [], "cold": [], "data_tag": [], "baked": []}
+    runs = {"tendon": [], "cold": [], "baked": []}
+    if not skinned:
+        runs["data_tag"] = []
+        runs["post_only"] = []
     for _ in range(reps):
         show_only("A")
         runs["tendon"].append(time_frames())
         rigdata.forget_poses()
+        handlers.STATE.seen.clear()
         runs["cold"].append(time_frames())
-        with pose_refresh({"DATA"}):
-            runs["data_tag"].append(time_frames())
+        if not skinned:
+            with pose_refresh({"DATA"}):
+                runs["data_tag"].append(time_frames())
+            with handlers_removed(["frame_change_pre"]):
+                runs["post_only"].append(time_frames())
         show_only("B")
         with handlers_removed(all_handlers):
             runs["baked"].append(time_frames())
@@ -147,19 +174,28 @@ def bench_frames(reps):
         b = np.array([tuple(pb.rotation_euler) for pb in baked.pose.bones])
         assert np.allclose(a, b, atol=1e-6), frame
     med = {k: statistics.median(v) for k, v in runs.items()}
-    compares = (f"scene.frame_set per frame, {FRAMES}-frame tendon animation (36 tendon "
-                f"F-curves keyed every {KEY_EVERY} frames) posed by the handlers vs the same "
-                "motion baked on rotation_euler (57 F-curves, every frame), handlers removed")
-    return [
-        entry("frame_set_tendon_hand_vs_baked", compares + " (looping playback)",
+    hand = "the shipped skinned hand (19.7k-quad mesh)" if skinned else "a bones-only hand"
+    compares = (f"scene.frame_set per frame, {FRAMES}-frame tendon animation of {hand} (36 "
+                f"tendon F-curves keyed every {KEY_EVERY} frames) posed by the handlers vs "
+                "the same motion baked on rotation_euler (57 F-curves, every frame), handlers "
+                "removed")
+    name = "frame_set_skinned" if skinned else "frame_set"
+    found = [
+        entry(f"{name}_tendon_hand_vs_baked", compares + " (looping playback)",
               med["baked"], med["tendon"]),
-        entry("frame_set_tendon_hand_cold_vs_baked",
-              compares + "; first playback (pose memo emptied before each run)",
-              med["baked"], med["cold"]),
-        entry("frame_set_tendon_hand_data_tag_vs_baked",
-              compares + "; candidate tagging the object 'DATA' instead of 'OBJECT'",
-              med["baked"], med["data_tag"]),
-    ], runs
+        entry(f"{name}_tendon_hand_cold_vs_baked",
+              compares + "; first playback (pose memo and frame predictions emptied before "
+              "each run)", med["baked"], med["cold"]),
+    ]
+    if not skinned:
+        found.append(entry(f"{name}_tendon_hand_data_tag_vs_baked",
+                           compares + "; candidate tagging the object 'DATA' instead of "
+                           "'OBJECT'", med["baked"], med["data_tag"]))
+        found.append(entry(f"{name}_tendon_hand_post_only_vs_baked",
+                           compares + "; candidate without the frame_change_pre handler "
+                           "(no predictions: every pose written after the frame's evaluation)",
+                           med["baked"], med["post_only"]))
+    return found, runs
 
 
 def bench_slider(reps):
@@ -202,22 +238,26 @@ def main():
     try:
         frames, runs = bench_frames(args.reps)
         bpy.ops.wm.read_factory_settings(use_empty=True)
+        skinned, skinned_runs = bench_frames(args.reps, skinned=True)
+        bpy.ops.wm.read_factory_settings(use_empty=True)
         slider, moves = bench_slider(args.reps)
     finally:
         tendon_hand.unregister()
-    for e in frames + slider:
+    for e in frames + skinned + slider:
         print(f"{e['name']}: baseline {e['baseline_s'] * 1e6:.1f} us, candidate "
               f"{e['candidate_s'] * 1e6:.1f} us, ratio {e['ratio']:.2f}")
-    for name, values in runs.items():
-        print(f"  {name:9s} per frame (us): {', '.join(f'{v * 1e6:.0f}' for v in values)}")
+    for hand, found in (("bones", runs), ("skinned", skinned_runs)):
+        for name, values in found.items():
+            print(f"  {hand:7s} {name:9s} per frame (us): "
+                  f"{', '.join(f'{v * 1e6:.0f}' for v in values)}")
     print(f"  slider move: median {statistics.median(moves) * 1e3:.3f} ms, "
           f"max {max(moves) * 1e3:.3f} ms")
-    ok_frames = frames[0]["ratio"] <= GOAL_FRAME_RATIO
+    ok_frames = max(frames[0]["ratio"], skinned[0]["ratio"]) <= GOAL_FRAME_RATIO
     ok_slider = slider[0]["candidate_s"] * 1e3 < GOAL_SLIDER_MS
     print(f"goals: frame ratio <= {GOAL_FRAME_RATIO}: {'met' if ok_frames else 'MISSED'}; "
           f"slider < {GOAL_SLIDER_MS} ms: {'met' if ok_slider else 'MISSED'}")
     if not args.no_save:
-        merge_results(frames + slider)
+        merge_results(frames + skinned + slider)
 
 
 if __name__ == "__main__":

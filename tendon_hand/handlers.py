@@ -4,6 +4,11 @@ The pose of a hand depends only on the current frame's tendon values, so each ha
 re-derives it: ``q = {digit: model.pose(values)}``, Euler angles from
 ``core.solver.euler_angles``, written to the pose bones where they differ.
 
+``frame_change_pre``
+    predicts: a frame already seen (the animation looping, scrubbing back) gets the values
+    key the post handler read at that frame last time, and the hand is posed from it before
+    Blender evaluates the frame, so the pose is taken in by the frame's one evaluation pass.
+    A prediction is never trusted: the post handler checks it (below).
 ``frame_change_post``
     reads a frame's values from the *evaluated* armature of the depsgraph it is given. That
     is right for every depsgraph: for the viewport the evaluated values are also flushed to
@@ -11,6 +16,9 @@ re-derives it: ``q = {digit: model.pose(values)}``, Euler angles from
     own depsgraph and leaves the original on the viewport's frame. The rotations go to the
     original pose bones; the object is tagged, and Blender's frame update runs a second,
     short evaluation pass that takes them in (for the viewport and for a render alike).
+    When the values are those the pre handler predicted, the bones already hold their pose
+    and nothing is written, so there is no second pass. A wrong prediction (keys edited,
+    drivers, NLA) is corrected here and that hand's predictions are dropped.
 ``depsgraph_update_post``
     re-poses after edits that change values without a frame change: keyframes edited in the
     Graph Editor, undo, drivers, collections brought back into the view layer. Our own bone
@@ -23,17 +31,18 @@ A re-entry flag in :class:`HandlerState` keeps a handler from running inside ano
 A rig that cannot be posed (lost bones, unreadable measurements) is skipped with one logged
 warning per problem.
 
-Speed (bench/bench_frames.py): per hand and frame the handler reads only the 24 values the
-pose reads, takes the pose from a per-rig memo (a pure function of the values; solved once
-per distinct set of values) and writes the 57 rotations with one ``foreach_set``: about
-50 us of Python, 100 us the first time a set of values is seen. The write tags the object
-with a transform update (``ID_RECALC_TRANSFORM``), which makes Blender sync and re-evaluate
-the pose without the pose rebuild a geometry update (what a pose bone's RNA update sends)
-costs; the second evaluation pass then costs about what a baked hand's frame does.
+Speed (bench/bench_frames.py): per hand and frame the handlers read only the 24 values the
+pose reads, take the pose from a per-rig memo (a pure function of the values; solved once
+per distinct set of values) and write the 57 rotations with one ``foreach_set``. The write
+tags the object with a transform update (``ID_RECALC_TRANSFORM``), which makes Blender sync
+and re-evaluate the pose without the pose rebuild a geometry update (what a pose bone's RNA
+update sends) costs. Written in the post handler, the pose needs a second evaluation pass
+(about 20 us for a hand without a mesh, more with its skin); the pre handler's prediction
+saves that pass on every frame seen before.
 """
 
 import logging
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import bpy
 from bpy.app.handlers import persistent
@@ -42,6 +51,7 @@ from . import posing, rigdata
 
 logger = logging.getLogger(__name__)
 
+_SEEN_SIZE = 4096  # frames remembered per hand for the pre handler's predictions
 _EDITED_TYPES = (bpy.types.Armature, bpy.types.Object, bpy.types.Action, bpy.types.Scene,
                  bpy.types.Collection)
 
@@ -53,52 +63,100 @@ class HandlerState:
     busy: bool = False  # a handler is running (re-entry guard)
     evaluations: int = 0  # hands posed (counters for tests and the benchmark)
     writes: int = 0  # poses that changed a bone rotation
+    predicted: int = 0  # hands posed ahead of a frame by the pre handler
+    # (object name, armature name) -> {(frame, subframe): values key read there}
+    seen: dict = field(default_factory=dict)
+    ahead: dict = field(default_factory=dict)  # object name -> key posed by the pre handler
 
     def reset(self):
         self.busy = False
-        self.evaluations = self.writes = 0
+        self.evaluations = self.writes = self.predicted = 0
+        self.seen.clear()
+        self.ahead.clear()
 
 
 STATE = HandlerState()
 
 
-def _pose_evaluated(depsgraph):
+def _pose_evaluated(depsgraph, frame=None):
     """Pose every hand of the depsgraph's view layer from its evaluated tendon values.
 
+    ``frame``: ``(frame, subframe)`` when called for a frame change; the values read are
+    remembered for the pre handler, and a hand it posed from the same values is left as is.
     Objects of collections excluded from the view layer are not evaluated, so not posed
     (they are when the collection comes back: a depsgraph update).
     """
     viewport = depsgraph.mode == "VIEWPORT"
+    ahead, STATE.ahead = STATE.ahead, {}
     for obj, source in rigdata.hand_objects(depsgraph.view_layer):
         arm = obj.data
         if source[2] and rigdata.adopt_raw(arm):
             logger.info("%s: adopted rig data stored by the rig builder", arm.name)
+        name = obj.name
         try:
             rig = rigdata.rig_model(arm, source)
-            key = rigdata.read_key(arm.evaluated_get(depsgraph), rig)
-            changed = posing.pose_object(obj, key, rig)
+            key = rig.read_key(arm.evaluated_get(depsgraph))
+            predicted = ahead.get(name)
+            changed = predicted != key and posing.pose_object(obj, key, rig)
         except rigdata.RigError as error:
             posing.warn_once(obj, f"{error}; the handler skips it")
             continue
+        if frame is not None:
+            seen = STATE.seen.setdefault((name, rig.armature), {})
+            if predicted is not None and predicted != key:
+                seen.clear()  # the frames' values changed: predictions from before are stale
+            elif len(seen) >= _SEEN_SIZE:
+                seen.clear()
+            seen[frame] = key
         if viewport:  # a render's frame is not the state the next slider move starts from
             posing.remember(arm, key)
         STATE.evaluations += 1
         STATE.writes += changed
 
 
-def _guarded(depsgraph):
+def _pose_ahead(frame):
+    """Pose the hands whose values at ``frame`` were read before (see the module doc)."""
+    for (name, arm_name), seen in STATE.seen.items():
+        key = seen.get(frame)
+        if key is None:
+            continue
+        obj = bpy.data.objects.get(name)
+        # The model as the post handler last checked it; a stale one is corrected there.
+        rig = rigdata.cached_model(arm_name)
+        if rig is None or obj is None or obj.data is None or obj.data.name != arm_name:
+            continue
+        try:
+            posing.pose_object(obj, key, rig)
+        except rigdata.RigError:
+            continue  # the post handler reports it
+        STATE.ahead[name] = key
+        STATE.predicted += 1
+
+
+def _guarded(work, *args):
     if STATE.busy:
         return
     STATE.busy = True
     try:
-        _pose_evaluated(depsgraph)
+        work(*args)
     finally:
         STATE.busy = False
 
 
+def _frame(scene):
+    return scene.frame_current, scene.frame_subframe
+
+
 @persistent
-def on_frame_change_post(_scene, depsgraph=None):
-    _guarded(depsgraph or bpy.context.evaluated_depsgraph_get())
+def on_frame_change_pre(scene, _depsgraph=None):
+    if STATE.seen:
+        _guarded(_pose_ahead, _frame(scene))
+
+
+@persistent
+def on_frame_change_post(scene, depsgraph=None):
+    _guarded(_pose_evaluated, depsgraph or bpy.context.evaluated_depsgraph_get(),
+             _frame(scene))
 
 
 @persistent
@@ -106,12 +164,12 @@ def on_depsgraph_update_post(_scene, depsgraph):
     if posing.STATE.writing:
         return
     if any(isinstance(u.id, _EDITED_TYPES) for u in depsgraph.updates):
-        _guarded(depsgraph)
+        _guarded(_pose_evaluated, depsgraph)
 
 
 def _repose_all():
     if bpy.context.view_layer is not None:
-        _guarded(bpy.context.evaluated_depsgraph_get())
+        _guarded(_pose_evaluated, bpy.context.evaluated_depsgraph_get())
 
 
 @persistent
@@ -129,6 +187,7 @@ def on_undo_redo_post(*_args):
 
 
 _HANDLERS = (
+    ("frame_change_pre", on_frame_change_pre),
     ("frame_change_post", on_frame_change_post),
     ("depsgraph_update_post", on_depsgraph_update_post),
     ("load_post", on_load_post),
@@ -160,4 +219,4 @@ def unregister():
 
 
 __all__ = ["STATE", "HandlerState", "on_depsgraph_update_post", "on_frame_change_post",
-           "on_load_post", "on_undo_redo_post", "register", "unregister"]
+           "on_frame_change_pre", "on_load_post", "on_undo_redo_post", "register", "unregister"]

@@ -78,9 +78,15 @@ def warn_once(obj, message):
 
 
 # -- bones ---------------------------------------------------------------------------------
-def _binding(obj, rig):
-    names = obj.pose.bones.keys()
-    bind = STATE.bindings.get(obj.name)
+def _binding(obj, rig, name=None, bones=None):
+    """Where the skeleton's bones are among the object's; raises RigError for lost ones.
+
+    ``name``, ``bones``: the object's name and pose bones when the caller has them (every
+    RNA read counts in the handlers' per-frame cost).
+    """
+    name = name or obj.name
+    names = (bones or obj.pose.bones).keys()
+    bind = STATE.bindings.get(name)
     if bind is not None and bind.names == names:
         return bind
     wanted = rig.skeleton.names
@@ -90,10 +96,10 @@ def _binding(obj, rig):
         where = {n: i for i, n in enumerate(names)}
         missing = [n for n in wanted if n not in where]
         if missing:
-            raise RigError(f"hand {obj.name!r} has lost bone(s) {', '.join(missing)} "
+            raise RigError(f"hand {name!r} has lost bone(s) {', '.join(missing)} "
                            "(renamed or deleted); rebuild the rig or restore the names")
         bind = _Binding(names, np.array([where[n] for n in wanted]))
-    STATE.bindings[obj.name] = bind
+    STATE.bindings[name] = bind
     return bind
 
 
@@ -102,13 +108,13 @@ def check_bones(obj):
     _binding(obj, rigdata.rig_model(obj.data))
 
 
-def write_euler(obj, bind, euler, known_changed=False):
+def write_euler(obj, bind, euler, known_changed=False, bones=None):
     """Write per-bone Euler angles where they differ; True if written.
 
     ``known_changed``: the values changed since the last write, so the bones are not read
-    back first.
+    back first. ``bones``: ``obj.pose.bones`` when the caller has it.
     """
-    bones = obj.pose.bones
+    bones = bones or obj.pose.bones
     current = None
     if not known_changed or bind.order is not None:
         current = np.empty(len(bones) * 3, dtype=np.float32)
@@ -137,12 +143,13 @@ def pose_object(obj, key=None, rig=None):
     rotation changed. Raises RigError (bad spec, lost bones).
     """
     rig = rig or rigdata.rig_model(obj.data)
-    bind = _binding(obj, rig)
+    name, bones = obj.name, obj.pose.bones
+    bind = _binding(obj, rig, name, bones)
     if key is None:
-        key = rigdata.read_key(obj.data, rig)
-    changed = STATE.written.get(obj.name) != key
-    written = write_euler(obj, bind, rig.euler(key), known_changed=changed)
-    STATE.written[obj.name] = key
+        key = rig.read_key(obj.data)
+    changed = STATE.written.get(name) != key
+    written = write_euler(obj, bind, rig.euler(key), known_changed=changed, bones=bones)
+    STATE.written[name] = key
     return written
 
 
@@ -153,7 +160,7 @@ def remember(arm, key):
 
 def pose_users(arm):
     """Pose every hand object using ``arm`` from its values; broken ones are logged."""
-    key = rigdata.read_key(arm, rigdata.rig_model(arm))
+    key = rigdata.rig_model(arm).read_key(arm)
     remember(arm, key)
     for obj in rigdata.objects_using(arm):
         try:
@@ -205,8 +212,10 @@ def _start_state(arm, rig, digit, now, i):
     settled = STATE.settled.get(arm.name)
     if settled is not None:
         before = settled[DIGITS.index(digit)]
-        if all(abs(before[k] - now[k]) <= _TOLERANCE for k in rig.inputs[digit] if k != i):
-            return rig.models[digit].pose(before)
+        inputs = rig.inputs[digit]
+        if all(abs(b - now[k]) <= _TOLERANCE for k, b in zip(inputs, before, strict=True)
+               if k != i):
+            return rig.models[digit].pose(rig.row(digit, before))
     for obj in rigdata.objects_using(arm):
         try:
             return _angles_from_bones(obj, rig, digit)

@@ -5,15 +5,18 @@ Vocabulary
 rig          an Armature datablock carrying tendon-hand data (``arm.tendon_hand``).
 hand object  an Object whose data is a rig; it owns the pose bones (see posing.py).
 values       normalised tendon lengths as stored (single precision), one tuple per digit in
-             ``anatomy.tendons`` order; a *values key* is the tuple of the five digits'
-             tuples in ``anatomy.DIGITS`` order (hashable: the pose memo's key).
+             ``anatomy.tendons`` order.
+values key   what the pose reads: per digit (``anatomy.DIGITS`` order) the tuple of its
+             determining tendons' values, in ``RigModel.inputs`` order (hashable: the pose
+             memo's key). ``RigModel.row`` expands a digit's part to full values.
 
 Caches hold numbers and names, never bpy references, so they stay valid across frames,
-undo and file loads; a stale entry costs time, not correctness (the model key includes a
-hash of the stored measurements).
+undo and file loads; a stale entry costs time, not correctness (a cached model is checked
+against the stored measurements it was built from).
 """
 
 from dataclasses import dataclass, field
+from operator import attrgetter
 
 import bpy
 import numpy as np
@@ -46,17 +49,35 @@ class RigModel:
     tendons); the others never change the pose, so the handlers do not read them.
     """
 
-    key: tuple  # (armature name, hash of the spec text, side)
+    armature: str  # name of the armature it was built for
+    text: str  # the stored measurements (TOML) the models were built from
+    side: str
     models: dict
     skeleton: object
     inputs: dict
+    readers: tuple  # (digit, getter of its determining values from its PropertyGroup)
     memo: dict = field(default_factory=dict, compare=False)
 
     @classmethod
-    def build(cls, key, spec, side):
+    def build(cls, armature, text, spec, side):
         models = hand_models(spec)
         inputs = {d: tuple(sorted(t for _, t in models[d].determining)) for d in DIGITS}
-        return cls(key, models, build_skeleton(spec, side), inputs)
+        # attrgetter of two or more names returns a tuple, read at C speed (the handlers'
+        # per-frame cost, bench/bench_frames.py); every digit has at least two.
+        readers = tuple((d, attrgetter(*(tendons(d)[k] for k in inputs[d]))) for d in DIGITS)
+        return cls(armature, text, side, models, build_skeleton(spec, side), inputs, readers)
+
+    def read_key(self, arm):
+        """The values key of an armature (original or evaluated datablock)."""
+        data = arm.tendon_hand
+        return tuple(get(getattr(data, digit)) for digit, get in self.readers)
+
+    def row(self, digit, part):
+        """Full values of a digit from its part of a values key (the others 1.0)."""
+        row = [1.0] * len(tendons(digit))
+        for k, v in zip(self.inputs[digit], part, strict=True):
+            row[k] = v
+        return tuple(row)
 
     def euler(self, key):
         """Flat float32 Euler angles (19 * 3) of the pure pose of a values key, memoised.
@@ -65,7 +86,8 @@ class RigModel:
         """
         found = self.memo.get(key)
         if found is None:
-            q = {d: self.models[d].pose_list(v) for d, v in zip(DIGITS, key, strict=True)}
+            q = {d: self.models[d].pose_list(self.row(d, part))
+                 for d, part in zip(DIGITS, key, strict=True)}
             found = euler_angles(self.skeleton, q).astype(np.float32).ravel()
             found.flags.writeable = False
             if len(self.memo) >= _MEMO_SIZE:
@@ -74,7 +96,7 @@ class RigModel:
         return found
 
 
-_MODELS = {}  # RigModel.key -> RigModel
+_MODELS = {}  # armature name -> RigModel
 
 
 def reset():
@@ -102,17 +124,23 @@ def _raw(arm):
     return raw if hasattr(raw, "get") else None
 
 
-def _source(arm):
-    """``(spec text, side, stored raw only)``; text "" when ``arm`` is no tendon rig."""
-    if not isinstance(arm, bpy.types.Armature):
+def _source(arm, is_armature=False):
+    """``(spec text, side, stored raw only)``; text "" when ``arm`` is no tendon rig.
+
+    ``is_armature``: the caller knows ``arm`` is an Armature (the check costs per frame).
+    """
+    if not (is_armature or isinstance(arm, bpy.types.Armature)):
         return "", "R", False
     if not _SHARED_STORAGE:
         data = arm.tendon_hand
-        if data.spec_toml:
-            return data.spec_toml, data.side or "R", False
+        text = data.spec_toml
+        if text:
+            return text, data.side or "R", False
     raw = _raw(arm)
-    if raw is not None and raw.get("spec_toml"):
-        return str(raw["spec_toml"]), str(raw.get("side", "R")), not _SHARED_STORAGE
+    if raw is not None:
+        text = raw.get("spec_toml")
+        if text:
+            return str(text), str(raw.get("side", "R")), not _SHARED_STORAGE
     return "", "R", False
 
 
@@ -178,7 +206,7 @@ def hand_objects(view_layer):
     for obj in view_layer.objects:
         if obj.type != "ARMATURE" or obj.mode == "EDIT":
             continue
-        source = _source(obj.data)
+        source = _source(obj.data, is_armature=True)
         if source[0] and (obj.library is None or obj.override_library is not None):
             hands.append((obj, source))
     return hands
@@ -192,19 +220,27 @@ def rig_model(arm, info=None):
     text, side = (info or _source(arm))[:2]
     if not text:
         raise RigError(f"armature {arm.name!r} is not a tendon hand rig")
-    key = (arm.name, hash(text), side)
-    rig = _MODELS.get(key)
-    if rig is None:
+    rig = _MODELS.get(arm.name)
+    # Comparing the text is a memcmp; hashing it would cost more than the rest of a frame.
+    if rig is None or rig.text != text or rig.side != side:
         try:
             spec = spec_from_toml_text(text, f"armature {arm.name!r}")
-            rig = RigModel.build(key, spec, side)
+            rig = RigModel.build(arm.name, text, spec, side)
         except TendonHandError as error:
             raise RigError(f"armature {arm.name!r}: stored measurements unusable: "
                            f"{error}") from None
         if len(_MODELS) >= _MODELS_SIZE:
             _MODELS.clear()
-        _MODELS[key] = rig
+        _MODELS[arm.name] = rig
     return rig
+
+
+def cached_model(arm_name):
+    """The RigModel last built for the armature named ``arm_name`` (None if none), unchecked.
+
+    For predictions only: :func:`rig_model` checks it against the stored measurements.
+    """
+    return _MODELS.get(arm_name)
 
 
 # -- tendon values -------------------------------------------------------------------------
@@ -219,23 +255,6 @@ def read_all(arm):
     return {d: read_values(arm, d) for d in DIGITS}
 
 
-def read_key(arm, rig):
-    """Values key of what the pose reads: the determining tendons, the others as 1.0.
-
-    Two thirds of the property reads of :func:`read_all`, for the same pose.
-    """
-    data = arm.tendon_hand
-    key = []
-    for digit in DIGITS:
-        group = getattr(data, digit)
-        names = tendons(digit)
-        row = [1.0] * len(names)
-        for k in rig.inputs[digit]:
-            row[k] = getattr(group, names[k])
-        key.append(tuple(row))
-    return tuple(key)
-
-
 def log_move(arm, move):
     """Append a core ``Move`` to the armature's move log, keeping the last MOVE_LOG_SIZE."""
     entries = arm.tendon_hand.log
@@ -246,6 +265,6 @@ def log_move(arm, move):
         entries.remove(0)
 
 
-__all__ = ["MOVE_LOG_SIZE", "RigError", "RigModel", "adopt_raw", "forget_poses", "hand_objects",
-           "is_tendon_rig", "log_move", "objects_using", "read_all", "read_key",
+__all__ = ["MOVE_LOG_SIZE", "RigError", "RigModel", "adopt_raw", "cached_model", "forget_poses",
+           "hand_objects", "is_tendon_rig", "log_move", "objects_using", "read_all",
            "read_values", "reset", "rig_info", "rig_model", "rig_object"]

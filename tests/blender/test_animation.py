@@ -160,3 +160,42 @@ def test_edited_keys_are_followed_without_a_frame_change(keyed):
     bpy.context.view_layer.update()
     assert pytest.approx(0.9, abs=1e-6) == keyed.data.tendon_hand.index.FDP
     np.testing.assert_allclose(euler_of(keyed), expected_euler(keyed), atol=1e-6)
+
+
+def play(obj, frames):
+    """Bone Euler angles after each ``scene.frame_set`` (no extra depsgraph update)."""
+    out = {}
+    for k in frames:
+        bpy.context.scene.frame_set(k)
+        out[k] = euler_of(obj)
+    return out
+
+
+def test_a_replayed_frame_is_posed_ahead_and_not_written_again(keyed):
+    first = play(keyed, range(1, 25))
+    handlers.STATE.predicted = handlers.STATE.writes = 0
+    again = play(keyed, range(24, 0, -1))
+    assert handlers.STATE.predicted == 24
+    assert handlers.STATE.writes == 0  # the post handler found every prediction right
+    for k in range(1, 25):
+        assert np.array_equal(first[k], again[k]), k
+        np.testing.assert_allclose(again[k], expected_euler(keyed, fcurve_values(keyed.data, k)),
+                                   atol=1e-6)
+
+
+def test_a_wrong_prediction_is_corrected_in_the_same_frame(keyed):
+    play(keyed, range(1, 25))
+    # Keys changed behind the depsgraph's back: no update runs before the next frame.
+    fc = anim.find_fcurve(keyed.data, "tendon_hand.index.FDP")
+    for point in fc.keyframe_points:
+        point.co.y = point.handle_left.y = point.handle_right.y = 0.3
+    fc.update()
+    writes = handlers.STATE.writes
+    for k in (12, 13, 24):
+        bpy.context.scene.frame_set(k)
+        assert pytest.approx(0.3, abs=1e-6) == keyed.data.tendon_hand.index.FDP
+        np.testing.assert_allclose(euler_of(keyed), expected_euler(keyed), atol=1e-6)
+    assert handlers.STATE.writes == writes + 3
+    # The first wrong prediction dropped the stale ones; only frames read since are left.
+    assert set(handlers.STATE.seen[(keyed.name, keyed.data.name)]) == {
+        (12, 0.0), (13, 0.0), (24, 0.0)}

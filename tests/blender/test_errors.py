@@ -123,3 +123,19 @@ def test_a_plain_armature_is_ignored(blender):
     assert not rigdata.is_tendon_rig(arm)
     assert tuple(obj.pose.bones["Bone"].rotation_euler) == pytest.approx((0.3, 0.0, 0.0))
     assert "tendon_hand" not in arm  # the handlers created nothing on it
+
+
+def test_a_bone_lost_after_playback_is_not_posed_from_predictions(add_hand, caplog):
+    obj = add_hand()
+    key_pose(obj, 1, [])
+    key_pose(obj, 10, [("index", "FDP", 0.0)])
+    for k in range(1, 11):
+        bpy.context.scene.frame_set(k)  # the pre handler now knows these frames
+    rename_bone(obj, "index.middle.R", "my bone")
+    frozen = np.array([tuple(pb.rotation_euler) for pb in obj.pose.bones])
+    with caplog.at_level(logging.WARNING, logger=LOGGER):
+        for k in (3, 7, 1):
+            bpy.context.scene.frame_set(k)
+    assert any("lost bone" in r.getMessage() for r in caplog.records)
+    assert np.array_equal(np.array([tuple(pb.rotation_euler) for pb in obj.pose.bones]),
+                          frozen)

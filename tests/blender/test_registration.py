@@ -9,8 +9,8 @@ from tendon_hand import handlers, menus, operators, panels, properties
 from tendon_hand.core.anatomy import DIGITS, tendons
 from tendon_hand.core.tendons import tendon_def
 
-HANDLER_LISTS = ("frame_change_post", "depsgraph_update_post", "load_post", "undo_post",
-                 "redo_post")
+HANDLER_LISTS = ("frame_change_pre", "frame_change_post", "depsgraph_update_post", "load_post",
+                 "undo_post", "redo_post")
 
 
 def ours(list_name):
