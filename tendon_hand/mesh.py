@@ -26,8 +26,10 @@ Weights
    two fingers is shared, a finger's own skin is not);
 2. inside a chain, a smooth step across every joint: the joint plane passes through the child
    bone's head, normal to the bisector of the two bones, and the weight moves from parent to
-   child over +-25 % of the shorter bone's length, a band up to twice as wide and centred a
-   little further out on the flexion (palmar) side, where the skin folds;
+   child over +-35 % of the shorter bone's length, a band up to twice as wide and centred a
+   little further out on the flexion (palmar) side, where the skin folds (at +-25 % the
+   palmar web between middle and ring finger pinched to 6 % of its length in a fist with
+   the middle MCP at 74 degrees; +-35 % keeps every knuckle edge above 23 %);
 3. the palm's share between the thumb's metacarpal and the static finger metacarpals is
    smoothed over the surface, and the thumb's metacarpal only holds skin near its axis and
    away from its base (the rest goes to the palm);
@@ -615,7 +617,7 @@ def _diffuse(values, edges, iterations):
 
 
 def skin_weights(verts, heads, tails, parents, static_roots=None, flexion_sides=None,
-                 edges=None, max_bones=3, power=8.0, blend=0.25, behind=2.0,
+                 edges=None, max_bones=3, power=8.0, blend=0.35, behind=2.0,
                  palmar_widen=1.0, palmar_shift=0.3, root_spread=0.25):
     """Skin weights (n_verts, n_bones) of ``verts`` for bones given by heads and tails.
 

@@ -1,5 +1,7 @@
 """Hand measurements files: the default hand, the thesis table, TOML round trip, bad files."""
 
+from dataclasses import replace
+
 import pytest
 
 from tendon_hand.core.errors import SpecError
@@ -26,11 +28,14 @@ def test_default_hand_is_table_4_2():
 
 
 def test_thesis_table_reads_like_the_default(tmp_path):
+    """The default is Table 4-2 but for the middle finger's MCP limit (docs/tendon_model.md)."""
     path = tmp_path / "hand.txt"
     path.write_text(THESIS_TABLE)
     spec = load_spec(path)
     default = default_spec()
-    assert spec.fingers == default.fingers
+    assert spec.fingers["middle"].mcp_max == 53.6 and default.fingers["middle"].mcp_max == 74.0
+    assert spec.fingers == {**default.fingers,
+                            "middle": replace(default.fingers["middle"], mcp_max=53.6)}
     assert spec.thumb == default.thumb
     assert spec.layout == default.layout
 
