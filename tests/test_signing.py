@@ -2,6 +2,7 @@
 
 import dataclasses
 import json
+import string
 
 import numpy as np
 import pytest
@@ -135,16 +136,21 @@ def test_inbetweens_are_shares_of_the_network_activations(db, hand, ahnn):
     t = timeline.transitions[1]
     a, b = timeline.index(t["start"]), timeline.index(t["end"])
     n = b - a
+    checked = 0
     for digit, report in t["digits"].items():
         model = hand.models[digit]
         q0, goal = timeline.q[digit][a], timeline.q[digit][b]
         acts = ahnn.activations(model, q0, goal)
+        if signing.smoothstep(1 / n) > report["network_share"]:
+            continue  # the first in-between is past the network's share of the motion
+        checked += 1
         share = signing.smoothstep(1 / n) / report["network_share"]
         expected = signing.network_inbetween(ahnn, model, q0, acts, share)
         np.testing.assert_allclose(timeline.q[digit][a + 1], expected, atol=1e-7)
         # The whole activation is one AHNN step.
         np.testing.assert_allclose(signing.network_inbetween(ahnn, model, q0, acts, 1.0),
                                    ahnn.step(model, q0, goal), atol=1e-12)
+    assert checked >= 3
 
 
 def test_network_reached_is_reported_per_transition(hello):
@@ -321,3 +327,60 @@ def test_other_double_letter_styles(db, hand, ahnn, style):
         np.testing.assert_allclose(window[:, :2], 0.0, atol=1e-12)
         hold = timeline.index(second["hold_start"])
         np.testing.assert_allclose(timeline.wrist_offset[hold], 0.0, atol=1e-12)
+
+
+def de_bruijn(symbols):
+    """A text in which every ordered pair of ``symbols`` (doubles too) follows once."""
+    k, seq, a = len(symbols), [], [0] * (2 * len(symbols))
+
+    def db(t, p):
+        if t > 2:
+            if 2 % p == 0:
+                seq.extend(a[1:p + 1])
+            return
+        a[t] = a[t - p]
+        db(t + 1, p)
+        for j in range(a[t - p] + 1, k):
+            a[t] = j
+            db(t + 1, t)
+
+    db(1, 1)
+    return "".join(symbols[i] for i in seq) + symbols[seq[0]]
+
+
+@pytest.fixture(scope="module")
+def every_pair(db, hand):
+    """Every letter and digit signed after every one (1296 transitions), shipped networks."""
+    from tendon_hand.core.ahnn import AHNN
+
+    symbols = string.ascii_uppercase + string.digits
+    text = de_bruijn(symbols)
+    assert len({text[i:i + 2] for i in range(len(text) - 1)}) == len(symbols) ** 2
+    return text, signing.plan_signing(text, db, hand, ahnn=AHNN.load())
+
+
+def test_every_letter_signs_after_every_letter(every_pair, db, hand):
+    text, timeline = every_pair
+    assert "".join(letter["char"] for letter in timeline.letters) == text
+    poses = {c: hs.resolve(db.get(c), hand) for c in set(text)}
+    for letter in timeline.letters:
+        for f in range(letter["hold_start"], letter["hold_end"] + 1):
+            for d in DIGITS:
+                np.testing.assert_allclose(timeline.q[d][timeline.index(f)],
+                                           poses[letter["char"]].q[d], atol=1e-9)
+    for d in DIGITS:
+        model, q, lengths = hand.models[d], timeline.q[d], timeline.lengths[d]
+        assert np.isfinite(q).all() and np.isfinite(lengths).all()
+        assert lengths.min() >= 0.0 and lengths.max() <= 1.0
+        np.testing.assert_array_equal(np.array([model.clamp(x) for x in q]), q)  # in limits
+        for i in range(0, len(q), 7):  # the in-betweens are tendon states: pose of lengths
+            np.testing.assert_allclose(model.pose(lengths[i]), q[i], atol=1e-6)
+    # A transition that needed no change of a digit's shape says so (AA, 00, ...).
+    assert all(t["digits"] == {} for t in timeline.transitions if t["from"] == t["to"])
+
+
+def test_planning_reports_progress_per_letter(db, hand, ahnn):
+    shares = []
+    timeline = signing.plan_signing("AB C", db, hand, ahnn=ahnn, progress=shares.append)
+    assert len(shares) == len(timeline.letters) + 1  # each letter, then the way back
+    assert shares == sorted(shares) and shares[-1] == 1.0 and shares[0] > 0.0

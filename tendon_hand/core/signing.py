@@ -17,11 +17,13 @@ frames), resolves each letter's pose (``handshapes.resolve``) and fills every fr
 
   The networks are approximate, and the letters use shapes beyond their training (contacts,
   placements), so when a digit ends more than ``ahnn.REACHED_DEG`` (0.5 degrees) from the
-  goal, the network's share of the transition shrinks to half and further AHNN steps
-  (``ahnn.drive``) follow; if they do not reach it either, the solver finishes: the moves of
-  ``cases.plan`` over all the digit's tendons, and as the last resort the remaining change of
-  the tendon lengths themselves, through the pure pose function. Every step of these later
-  phases is also shown as growing shares of a tendon-space change. The last frame of every
+  goal, further AHNN steps (``ahnn.drive``) follow; if they do not reach it either, the
+  solver finishes: the moves of ``cases.plan`` over all the digit's tendons, and as the last
+  resort the remaining change of the tendon lengths themselves, through the pure pose
+  function. Every step of these later phases is also shown as growing shares of a
+  tendon-space change, and each step gets a share of the transition's eased progress in
+  proportion to the joint motion it makes, so the digit moves at the easing's speed
+  whichever phase moves it. The last frame of every
   transition is the next letter's exact pose. ``Timeline.transitions`` records, per
   transition and digit, which phases ran; ``Timeline.network_reached`` says per transition
   whether the networks alone reached the goal.
@@ -55,8 +57,6 @@ from .handshapes import SIGNER_TO_WORLD, resolve, wrist_matrix
 from .solver import cascade
 
 DRIVE_STEPS = 6  # further AHNN steps tried when one step does not reach the goal
-# Shares of a transition's frames when the network alone does not reach the goal.
-PHASE_SHARES = {"network": 0.5, "drive": 0.3, "solver": 0.2}
 EXACT_DEG = 1e-6  # a digit this close to its goal has reached it exactly
 
 
@@ -141,7 +141,8 @@ class Timeline:
     transitions : one dict per transition: "start", "end" (frames), "from", "to" (letters, or
         None for the hand's starting pose), "network_reached" (True / False; None when no
         digit had to move) and "digits": {digit: {"network": reached alone, "error_deg":
-        after the network's step, "network_share" (of the transition's eased progress),
+        after the network's step, "network_share" (of the digit's joint motion, and so of
+        the transition's eased progress),
         "drive_steps", "solver_moves", "set_lengths"}} for the digits that moved
     """
 
@@ -199,7 +200,8 @@ class _Segment:
 
     kind: str  # "network", "drive", "solver" or "lengths"
     start: np.ndarray
-    weight: float = 0.0
+    end: np.ndarray  # joint angles at s = 1
+    weight: float = 0.0  # share of the transition's eased progress
     activations: dict | None = None
     tendon: str | None = None
     values: tuple = ()  # (from, to): a tendon's length, or all lengths for "lengths"
@@ -216,51 +218,59 @@ class _Segment:
 def _digit_plan(ahnn, model, q0, goal):
     """The segments taking one digit from ``q0`` to ``goal``, and a report of them."""
     acts = ahnn.activations(model, q0, goal)
-    segments = [_Segment("network", q0, activations=acts)]
     q = network_inbetween(ahnn, model, q0, acts, 1.0)
+    segments = [_Segment("network", q0, q, activations=acts)]
     error = float(np.max(np.abs(q - goal)))
     report = {"network": error <= REACHED_DEG, "error_deg": error, "drive_steps": 0,
               "solver_moves": 0, "set_lengths": False}
-    if report["network"]:
-        segments[0].weight = report["network_share"] = 1.0
-        return segments, report
-    path, reached = drive(ahnn, model, q, goal, max_steps=DRIVE_STEPS)
-    for new in path:
-        segments.append(_Segment("drive", q, activations=ahnn.activations(model, q, goal)))
-        q = new
-    report["drive_steps"] = len(path)
-    if not reached:
-        # The solver finishes: the pulls cases.plan finds toward the goal, then each
-        # determining tendon set to its goal length (a cascade move either way, so releases
-        # too), and as the last resort the exact lengths.
-        moves = list(plan(model, q, goal, model.tendons).moves)
-        goal_lengths = model.lengths(goal)
-        moves += [(model.tendons[t], None) for _, t in model.determining]
-        for tendon, target in moves:
-            if np.max(np.abs(q - goal)) <= EXACT_DEG:
-                break
-            i = model.tendon_index(tendon)
-            target = float(goal_lengths[i]) if target is None else target
-            before = model.length(i, q)
-            if abs(target - before) < 1e-12:
-                continue
-            segments.append(_Segment("solver", q, tendon=tendon, values=(before, target)))
-            q = cascade(model, q, tendon, target)
-            report["solver_moves"] += 1
-        if np.max(np.abs(q - goal)) > EXACT_DEG:
-            segments.append(_Segment("lengths", q, values=(model.lengths(q),
-                                                           model.lengths(goal))))
-            report["set_lengths"] = True
-    phases = {}
-    for seg in segments:
-        phase = "solver" if seg.kind == "lengths" else seg.kind
-        phases.setdefault(phase, []).append(seg)
-    total = sum(PHASE_SHARES[p] for p in phases)
-    for phase, segs in phases.items():
-        for seg in segs:
-            seg.weight = PHASE_SHARES[phase] / total / len(segs)
+    if not report["network"]:
+        path, reached = drive(ahnn, model, q, goal, max_steps=DRIVE_STEPS)
+        for new in path:
+            segments.append(_Segment("drive", q, new,
+                                     activations=ahnn.activations(model, q, goal)))
+            q = new
+        report["drive_steps"] = len(path)
+        if not reached:
+            q = _solver_segments(model, q, goal, segments, report)
+    # The transition's eased progress is spent on the segments in proportion to the joint
+    # motion each makes, so the digit's speed follows the easing whichever phase moves it
+    # (fixed shares per phase stalled a digit, then snapped it in one frame).
+    travel = np.array([float(np.abs(seg.end - seg.start).sum()) for seg in segments])
+    total = travel.sum()
+    for seg, t in zip(segments, travel, strict=True):
+        seg.weight = t / total if total > 0.0 else 1.0 / len(segments)
     report["network_share"] = segments[0].weight
     return segments, report
+
+
+def _solver_segments(model, q, goal, segments, report):
+    """Append the solver's moves from ``q`` toward ``goal``; returns the joint angles reached.
+
+    The pulls ``cases.plan`` finds toward the goal, then each determining tendon set to its
+    goal length (a cascade move either way, so releases too), and as the last resort the
+    exact lengths through the pure pose function.
+    """
+    moves = list(plan(model, q, goal, model.tendons).moves)
+    goal_lengths = model.lengths(goal)
+    moves += [(model.tendons[t], None) for _, t in model.determining]
+    for tendon, target in moves:
+        if np.max(np.abs(q - goal)) <= EXACT_DEG:
+            break
+        i = model.tendon_index(tendon)
+        target = float(goal_lengths[i]) if target is None else target
+        before = model.length(i, q)
+        if abs(target - before) < 1e-12:
+            continue
+        new = cascade(model, q, tendon, target)
+        segments.append(_Segment("solver", q, new, tendon=tendon, values=(before, target)))
+        q = new
+        report["solver_moves"] += 1
+    if np.max(np.abs(q - goal)) > EXACT_DEG:
+        end = np.asarray(goal, dtype=float)
+        segments.append(_Segment("lengths", q, end, values=(model.lengths(q), goal_lengths)))
+        report["set_lengths"] = True
+        q = end
+    return q
 
 
 def _digit_frames(ahnn, model, segments, goal, n):
@@ -379,7 +389,7 @@ def _dominant(side):
 
 
 def plan_signing(text, database, hand, *, rate=None, hold=None, fps=24, ahnn=None,
-                 start_frame=1):
+                 start_frame=1, progress=None):
     """The timeline of fingerspelling ``text``.
 
     Parameters
@@ -391,6 +401,8 @@ def plan_signing(text, database, hand, *, rate=None, hold=None, fps=24, ahnn=Non
     fps : frames per second
     ahnn : ahnn.AHNN, or None to load the shipped weights (``AHNN.load()``)
     start_frame : frame number of the first frame
+    progress : called with the finished share (0..1] after each letter's transition and
+        after the closing one (planning a letter takes about 0.1 s)
 
     Returns
     -------
@@ -436,6 +448,8 @@ def plan_signing(text, database, hand, *, rate=None, hold=None, fps=24, ahnn=Non
                         "end": t.end_frame + start_frame, "double": t.double})
         markers.append((hs + start_frame, t.char))
         previous_q, previous_label, prev_frame, prev_state = pose.q, t.char, he, states[i][1]
+        if progress is not None:
+            progress((i + 1) / (len(timings) + 1))
     # Back to the starting pose, the wrist where the last letter left it, the offset home.
     last = timings[-1]
     rot_end, off_end = prev_state
@@ -443,7 +457,10 @@ def plan_signing(text, database, hand, *, rate=None, hold=None, fps=24, ahnn=Non
     b.wrist_blend(prev_frame, last.end_frame, rot_end, off_end, rot_end, np.zeros(3))
     b.rot[last.end_frame], b.off[last.end_frame] = rot_end, np.zeros(3)
     _double_letters(b, timings, timing, side)
-    return b.finish(letters, markers)
+    timeline = b.finish(letters, markers)
+    if progress is not None:
+        progress(1.0)
+    return timeline
 
 
 def _double_letters(b, timings, timing, side):

@@ -1,6 +1,10 @@
 """What the baking operators share: the database, the scene's frame rate, progress, reports."""
 
+from contextlib import contextmanager
+
 from .. import bake, commanddb
+
+PLAN_SHARE = 0.9  # of the progress bar: planning takes most of the time, writing keys little
 
 
 def scene_fps(scene):
@@ -17,18 +21,35 @@ def load_database(op):
     return db
 
 
-def bake_with_progress(context, obj, timeline, **options):
-    """``bake.bake_timeline`` with the window manager's progress indicator when there is one."""
+@contextmanager
+def progress_bar(context):
+    """The window manager's progress indicator as ``update(share)``; None without a window."""
     wm = context.window_manager
-    shown = context.window is not None and wm is not None
-    if shown:
-        wm.progress_begin(0.0, 1.0)
+    if context.window is None or wm is None:
+        yield None
+        return
+    wm.progress_begin(0.0, 1.0)
     try:
-        return bake.bake_timeline(obj, timeline, scene=context.scene,
-                                  progress=wm.progress_update if shown else None, **options)
+        yield wm.progress_update
     finally:
-        if shown:
-            wm.progress_end()
+        wm.progress_end()
+
+
+def part(update, lo, hi):
+    """``update`` for the stretch ``lo``..``hi`` of the bar: called with 0..1 (None stays)."""
+    if update is None:
+        return None
+    return lambda share: update(lo + (hi - lo) * share)
+
+
+def plan_and_bake(context, obj, plan, **options):
+    """``plan(progress)`` (a core planner returning a Timeline), then ``bake.bake_timeline``,
+    under one progress bar. Returns ``(timeline, bake summary)``."""
+    with progress_bar(context) as update:
+        timeline = plan(part(update, 0.0, PLAN_SHARE))
+        summary = bake.bake_timeline(obj, timeline, scene=context.scene,
+                                     progress=part(update, PLAN_SHARE, 1.0), **options)
+    return timeline, summary
 
 
 def frames_text(summary):

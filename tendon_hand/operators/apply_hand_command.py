@@ -54,12 +54,15 @@ class TENDONHAND_OT_apply_hand_command(RigOperator, bpy.types.Operator):
         db = _bake.load_database(self)
         start_wrist = (np.array(obj.matrix_basis.to_3x3().normalized())
                        if self.use_wrist else None)
+
+        def plan(_progress):  # one command: quick, the bar only shows the keys being written
+            return plan_command(self.command, db, commanddb.current_hand(obj),
+                                frames=self.frames, start_frame=scene.frame_current,
+                                fps=_bake.scene_fps(scene), start_wrist=start_wrist)
+
         try:
-            timeline = plan_command(self.command, db, commanddb.current_hand(obj),
-                                    frames=self.frames, start_frame=scene.frame_current,
-                                    fps=_bake.scene_fps(scene), start_wrist=start_wrist)
-            summary = _bake.bake_with_progress(context, obj, timeline, wrist=self.use_wrist,
-                                               bake_bones=self.bake_bones)
+            _, summary = _bake.plan_and_bake(context, obj, plan, wrist=self.use_wrist,
+                                             bake_bones=self.bake_bones)
         except TendonHandError as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}

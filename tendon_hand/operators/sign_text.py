@@ -67,12 +67,15 @@ class TENDONHAND_OT_sign_text(RigOperator, bpy.types.Operator):
         scene = context.scene
         db = _bake.load_database(self)
         rate = self.rate if self.properties.is_property_set("rate") else None
+        def plan(progress):
+            return plan_signing(self.text, db, commanddb.current_hand(obj), rate=rate,
+                                hold=None if self.auto_hold else self.hold,
+                                fps=_bake.scene_fps(scene), start_frame=scene.frame_current,
+                                progress=progress)
+
         try:
-            timeline = plan_signing(self.text, db, commanddb.current_hand(obj), rate=rate,
-                                    hold=None if self.auto_hold else self.hold,
-                                    fps=_bake.scene_fps(scene), start_frame=scene.frame_current)
-            summary = _bake.bake_with_progress(context, obj, timeline,
-                                               bake_bones=self.bake_bones)
+            timeline, summary = _bake.plan_and_bake(context, obj, plan,
+                                                    bake_bones=self.bake_bones)
         except TendonHandError as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
