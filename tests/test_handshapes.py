@@ -5,10 +5,12 @@ import time
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from tendon_hand.core import handshapes as hs
 from tendon_hand.core.anatomy import DIGITS, FINGERS
-from tendon_hand.core.commands import DigitCommand, HandCommand, WristPose
+from tendon_hand.core.commands import ORIENTATIONS, DigitCommand, HandCommand, WristPose
 from tendon_hand.core.contact import pad_point
 from tendon_hand.core.errors import InputError
 from tendon_hand.core.skeleton import forward_kinematics, tail_points
@@ -314,3 +316,26 @@ def test_segment_distance_against_sampling():
                                         axis=-1))
         exact = hs.segment_distance(a, b, c, d)
         assert exact <= sampled + 1e-9 and sampled - exact < 0.2
+
+
+@settings(max_examples=200, deadline=None)
+@given(orientation=st.sampled_from(sorted(ORIENTATIONS)), side=st.sampled_from(["R", "L"]),
+       flex=st.floats(-89.0, 89.0), deviation=st.floats(-60.0, 60.0),
+       rotation=st.floats(-179.0, 179.0))
+def test_a_wrist_rotation_decomposes_into_a_wrist_pose(orientation, side, flex, deviation,
+                                                        rotation):
+    r = hs.wrist_matrix(WristPose(orientation, flex, deviation, rotation), side)
+    pose = hs.wrist_pose_from_matrix(r, side)
+    np.testing.assert_allclose(hs.wrist_matrix(pose, side), r, atol=1e-9)
+    size = abs(pose.flex) + abs(pose.deviation) + abs(pose.rotation)
+    assert size <= abs(flex) + abs(deviation) + abs(rotation) + 1e-6  # the simplest reading
+
+
+def test_a_wrist_pose_reads_the_nearest_orientation():
+    down = hs.wrist_matrix(WristPose("DOWN", flex=5.0), "R")
+    pose = hs.wrist_pose_from_matrix(down)
+    assert pose.orientation == "DOWN"
+    assert (pose.flex, pose.deviation, pose.rotation) == pytest.approx((5.0, 0.0, 0.0))
+    assert hs.wrist_pose_from_matrix(np.eye(3)).orientation in ORIENTATIONS
+    with pytest.raises(InputError, match="not a proper rotation"):
+        hs.wrist_pose_from_matrix(np.diag([1.0, 1.0, -1.0]))

@@ -85,7 +85,7 @@ from functools import lru_cache
 import numpy as np
 
 from .anatomy import DIGITS, FINGERS, segments
-from .commands import WristPose, orientation_axes
+from .commands import ORIENTATIONS, WRIST_BOUNDS, WristPose, orientation_axes
 from .contact import PAD_ALONG, PAD_DEPTH, solve_contact
 from .errors import InputError
 from .postures import posture_angles
@@ -885,6 +885,42 @@ def wrist_matrix(wrist=None, side="R", flex=0.0, deviation=0.0, rotation=0.0):
             @ _rz(-sign * deviation))
 
 
+def wrist_pose_from_matrix(rotation, side="R"):
+    """The WristPose whose :func:`wrist_matrix` is ``rotation`` (3, 3), for saving a pose.
+
+    Of the presentation orientations, the one that needs the smallest wrist angles on top
+    (within ``WRIST_BOUNDS``) is taken, so a hand turned a little from P's reads as DOWN
+    plus a few degrees. ``wrist_matrix = O @ Ry(a) @ Rx(b) @ Rz(c)`` is inverted for each
+    orientation O; near flexion +-90 degrees (gimbal lock) any one of the equivalent
+    decompositions is returned.
+    """
+    r = np.asarray(rotation, dtype=float)
+    if r.shape != (3, 3) or not np.all(np.isfinite(r)) \
+            or np.abs(r.T @ r - np.eye(3)).max() > 1e-6 or np.linalg.det(r) <= 0.0:
+        raise InputError("the hand's rotation is not a proper rotation matrix")
+    sign = 1.0 if side == "R" else -1.0
+    best = None
+    for name in ORIENTATIONS:
+        m = orientation_matrix(name, side).T @ r
+        b = math.asin(max(-1.0, min(1.0, -m[1, 2])))
+        a = math.atan2(m[0, 2], m[2, 2])
+        c = math.atan2(m[1, 0], m[1, 1])
+        angles = {"flex": -math.degrees(b), "deviation": -sign * math.degrees(c),
+                  "rotation": sign * math.degrees(a)}
+        if any(not low - 1e-6 <= angles[k] <= high + 1e-6
+               for k, (low, high) in WRIST_BOUNDS.items()):
+            continue
+        angles = {k: min(max(v, WRIST_BOUNDS[k][0]), WRIST_BOUNDS[k][1])
+                  for k, v in angles.items()}
+        size = sum(abs(v) for v in angles.values())
+        if best is None or size < best[0]:
+            best = (size, WristPose(name, **angles))
+    if best is None:
+        raise InputError("the hand's rotation needs a wrist deviation beyond "
+                         f"{WRIST_BOUNDS['deviation'][1]:g} degrees from every orientation")
+    return best[1]
+
+
 # --------------------------------------------------------------------------------------------
 # resolve
 
@@ -993,4 +1029,5 @@ def clear_cache():
 __all__ = ["CAPSULE_RADIUS", "HandPose", "SIGNER_TO_WORLD", "capsule_penetrations",
            "capsule_radius", "clear_cache", "cross_geometry", "digit_poses", "finger_angles",
            "orientation_matrix", "parse_cross", "point_segment_distance", "resolve",
-           "resolve_all", "segment_distance", "thumb_angles", "wrist_matrix"]
+           "resolve_all", "segment_distance", "thumb_angles", "wrist_matrix",
+           "wrist_pose_from_matrix"]

@@ -1,12 +1,14 @@
 """Save the hand's current pose as a hand command in the user's hand commands file."""
 
 import bpy
-from bpy.props import StringProperty
+import numpy as np
+from bpy.props import BoolProperty, StringProperty
 
-from .. import commanddb
+from .. import commanddb, rigdata
 from ..core.anatomy import FINGER_DOFS, FINGERS, THUMB_DOFS
-from ..core.commands import SHIPPED_PATH, HandCommand, save_command
+from ..core.commands import SHIPPED_PATH, WRIST_BOUNDS, HandCommand, WristPose, save_command
 from ..core.errors import TendonHandError
+from ..core.handshapes import wrist_pose_from_matrix
 from ._common import RigOperator, usable_rig
 
 DECIMALS = 4  # angles are saved to 1e-4 degree
@@ -22,6 +24,10 @@ class TENDONHAND_OT_save_pose_command(RigOperator, bpy.types.Operator):
     name: StringProperty(name="Name", description="Command name: letters, digits, '-' and '_' "
                          "(saved in upper case); an existing name is replaced")
     description: StringProperty(name="Description", description="What the pose is")
+    use_wrist: BoolProperty(
+        name="Wrist", default=True,
+        description="Also save the hand's orientation (the hand object's rotation, as Apply "
+        "Hand Command and Sign Text key it); off: the command keeps the upright default")
 
     def invoke(self, context, _event):
         return context.window_manager.invoke_props_dialog(self, width=360)
@@ -33,9 +39,11 @@ class TENDONHAND_OT_save_pose_command(RigOperator, bpy.types.Operator):
         name = self.name.strip().upper()
         try:
             angles = commanddb.current_angles(obj)
+            wrist = _wrist(obj) if self.use_wrist else None
             command = HandCommand.from_angles(
                 name, {f: _rounded(FINGER_DOFS, angles[f]) for f in FINGERS},
-                _rounded(THUMB_DOFS, angles["thumb"]), description=self.description)
+                _rounded(THUMB_DOFS, angles["thumb"]), wrist=wrist,
+                description=self.description)
             path = save_command(commanddb.user_dir(create=True) / commanddb.USER_FILE_NAME,
                                 command)
         except (TendonHandError, OSError) as error:
@@ -48,6 +56,14 @@ class TENDONHAND_OT_save_pose_command(RigOperator, bpy.types.Operator):
         self.report({"INFO"}, f"Saved hand command {name} to {path}{note}; "
                     f"{len(db)} commands available")
         return {"FINISHED"}
+
+
+def _wrist(obj):
+    """The hand object's rotation as a WristPose (rounded like the joint angles)."""
+    rotation = np.array(obj.matrix_basis.to_3x3().normalized(), dtype=float)
+    pose = wrist_pose_from_matrix(rotation, rigdata.rig_info(obj.data)[1])
+    return WristPose(pose.orientation, **_rounded(WRIST_BOUNDS, [pose.flex, pose.deviation,
+                                                                  pose.rotation]))
 
 
 def _rounded(dofs, values):

@@ -1,13 +1,16 @@
 """Signing text and applying hand commands: what the bake writes, plays and leaves on errors."""
 
 import bpy
+import mathutils
 import numpy as np
 import pytest
 from th_helpers import euler_of, matrices
 
 import tendon_hand
 from tendon_hand import anim, bake, commanddb, stage
+from tendon_hand.core import handshapes as hs
 from tendon_hand.core.anatomy import DIGITS, tendons
+from tendon_hand.core.commands import WristPose
 from tendon_hand.core.handshapes import resolve
 from tendon_hand.core.signing import plan_signing
 from tendon_hand.core.skeleton import forward_kinematics
@@ -219,6 +222,29 @@ def test_save_pose_command_round_trip(add_hand, user_dir):
     assert bpy.ops.tendon_hand.apply_hand_command(command="MY_POSE", frames=4) == {"FINISHED"}
     scene.frame_set(5)
     assert euler_of(obj) == pytest.approx(saved, abs=2e-4)
+
+
+@pytest.mark.parametrize("side", ["R", "L"])
+def test_save_pose_command_keeps_the_wrist(add_hand, user_dir, side):
+    obj = add_hand(side)
+    scene = bpy.context.scene
+    scene.frame_set(1)
+    assert bpy.ops.tendon_hand.apply_hand_command(command="P", frames=4,
+                                                  use_wrist=True) == {"FINISHED"}
+    scene.frame_set(5)
+    obj.rotation_quaternion.rotate(mathutils.Euler((0.1, -0.2, 0.15)))  # and a bit more
+    turned = np.array(obj.matrix_basis.to_3x3())
+    assert bpy.ops.tendon_hand.save_pose_command(name="turned") == {"FINISHED"}
+    assert bpy.ops.tendon_hand.save_pose_command(name="upright", use_wrist=False) == {
+        "FINISHED"}
+    other = add_hand(side, location=(0.4, 0.0, 0.0))
+    for name, expected in (("TURNED", turned),
+                           ("UPRIGHT", hs.wrist_matrix(WristPose(), side))):
+        scene.frame_set(20)
+        assert bpy.ops.tendon_hand.apply_hand_command(command=name, frames=4,
+                                                      use_wrist=True) == {"FINISHED"}
+        scene.frame_set(24)
+        np.testing.assert_allclose(np.array(other.matrix_basis.to_3x3()), expected, atol=1e-4)
 
 
 def test_a_malformed_user_entry_is_reported_and_the_rest_loads(add_hand, user_dir):
