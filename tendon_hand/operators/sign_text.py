@@ -11,7 +11,19 @@ from . import _bake
 from ._common import RigOperator, usable_rig
 
 # Settings the panel keeps in Scene.tendon_hand under the same names.
-_FROM_SCENE = ("text", "rate", "auto_hold", "hold", "bake_bones")
+FROM_SCENE = ("text", "rate", "auto_hold", "hold", "bake_bones")
+
+
+def draw_options(layout, data):
+    """The Sign Text options of ``data``: the operator (its dialog) or Scene.tendon_hand."""
+    layout.prop(data, "text")
+    layout.prop(data, "rate")
+    row = layout.row()
+    row.prop(data, "auto_hold")
+    sub = row.row()
+    sub.active = not data.auto_hold
+    sub.prop(data, "hold")
+    layout.prop(data, "bake_bones")
 
 
 class TENDONHAND_OT_sign_text(RigOperator, bpy.types.Operator):
@@ -42,7 +54,7 @@ class TENDONHAND_OT_sign_text(RigOperator, bpy.types.Operator):
 
     def invoke(self, context, _event):
         settings = getattr(context.scene, "tendon_hand", None)
-        for name in _FROM_SCENE:
+        for name in FROM_SCENE:
             if settings is not None and not self.properties.is_property_set(name):
                 setattr(self, name, getattr(settings, name))  # the rate: see properties.py
         if self.use_dialog:
@@ -50,15 +62,7 @@ class TENDONHAND_OT_sign_text(RigOperator, bpy.types.Operator):
         return self.execute(context)
 
     def draw(self, _context):
-        layout = self.layout
-        layout.prop(self, "text")
-        layout.prop(self, "rate")
-        row = layout.row()
-        row.prop(self, "auto_hold")
-        sub = row.row()
-        sub.active = not self.auto_hold
-        sub.prop(self, "hold")
-        layout.prop(self, "bake_bones")
+        draw_options(self.layout, self)
 
     def execute(self, context):
         obj = usable_rig(self, context)

@@ -7,6 +7,7 @@ modules), so the panel needs no change when one is added or left out. The settin
 
 import bpy
 
+from ..operators import sign_text
 from ._common import PARENT, RigPanel
 
 APPLY = "tendon_hand.apply_hand_command"
@@ -44,20 +45,10 @@ def _draw_apply(layout, settings, icon):
 
 def _draw_sign(layout, settings, icon):
     box = layout.box()
-    box.prop(settings, "text")
-    box.prop(settings, "rate")
-    row = box.row()
-    row.prop(settings, "auto_hold")
-    sub = row.row()
-    sub.active = not settings.auto_hold
-    sub.prop(settings, "hold")
-    box.prop(settings, "bake_bones")
+    sign_text.draw_options(box, settings)
     op = box.operator(SIGN, icon=icon)
-    op.text = settings.text
-    op.rate = settings.rate
-    op.auto_hold = settings.auto_hold
-    op.hold = settings.hold
-    op.bake_bones = settings.bake_bones
+    for name in sign_text.FROM_SCENE:
+        setattr(op, name, getattr(settings, name))
     op.use_dialog = False
 
 
