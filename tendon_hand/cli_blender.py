@@ -14,6 +14,7 @@ and before any file is written: a bad argument ends with one line on stderr and 
 
 import json
 import os
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -181,6 +182,18 @@ def run(args):
         tendon_hand.unregister()
 
 
+def _terminal_progress(what):
+    """A progress callback that redraws one line on a terminal's stderr (None elsewhere)."""
+    if not sys.stderr.isatty():
+        return None
+
+    def show(share):
+        end = "\n" if share >= 1.0 else ""
+        print(f"\r  {what} {share:4.0%}", end=end, file=sys.stderr, flush=True)
+
+    return show
+
+
 def _run(job):
     from . import bake, commanddb, stage
     from .core.landmarks import timeline_landmarks
@@ -191,7 +204,8 @@ def _run(job):
     hand = commanddb.current_hand(obj)
     db = _database()
     if job.command == "sign":
-        timeline = plan_signing(job.what, db, hand, rate=job.rate, hold=job.hold, fps=job.fps)
+        timeline = plan_signing(job.what, db, hand, rate=job.rate, hold=job.hold, fps=job.fps,
+                                progress=_terminal_progress("planning"))
     else:
         timeline = plan_command(job.what, db, hand, frames=job.transition, fps=job.fps)
     first, last = timeline.frames[0], timeline.frames[-1]

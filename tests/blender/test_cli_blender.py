@@ -89,3 +89,22 @@ def test_without_bpy_sign_exits_2_with_one_line(tmp_path):
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and "bpy" in lines[0]
     assert list(tmp_path.iterdir()) == []
+
+
+def test_planning_progress_shows_on_a_terminal_only(monkeypatch):
+    import io
+
+    from tendon_hand import cli_blender
+
+    class Terminal(io.StringIO):
+        def isatty(self):
+            return True
+
+    monkeypatch.setattr(sys, "stderr", io.StringIO())
+    assert cli_blender._terminal_progress("planning") is None  # a log file stays clean
+    terminal = Terminal()
+    monkeypatch.setattr(sys, "stderr", terminal)
+    show = cli_blender._terminal_progress("planning")
+    for share in (0.25, 0.5, 1.0):
+        show(share)
+    assert terminal.getvalue() == "\r  planning  25%\r  planning  50%\r  planning 100%\n"
