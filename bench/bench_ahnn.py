@@ -1,8 +1,9 @@
 """Inference of a whole hand command: the ten shipped networks of the AHNN.
 
-Ten forwards (each digit's flexion and abduction network, inputs assembled from the tendon
-lengths) against the least numpy must do for the same nets, two bare ``dot`` calls per net on
-arrays of the same shapes, in the same run. Run: ``python bench/bench_ahnn.py``.
+``AHNN.hand_activations`` (two stacked forwards, inputs assembled from the tendon lengths)
+and the same ten networks run one forward each, against the least numpy must do for the same
+nets, two bare ``dot`` calls per net on arrays of the same shapes, in the same run.
+Run: ``python bench/bench_ahnn.py``.
 """
 
 import sys
@@ -46,10 +47,16 @@ def main():
     def bare_dots():
         return [(V.dot(x), W.dot(y)) for (V, W), (x, y) in zip(shapes, inputs, strict=True)]
 
+    def whole_hand():
+        return ahnn.hand_activations(now, goal)
+
+    base, cand = side_by_side(bare_dots, whole_hand, number=2000)
+    record("ahnn.hand_command", "AHNN.hand_activations of a whole hand command (FIST from "
+           "OPEN, tendon lengths in, the ten shipped networks in two stacks) vs 20 bare "
+           "ndarray.dot calls of the same shapes", base, cand)
     base, cand = side_by_side(bare_dots, separate, number=2000)
-    record("ahnn.hand_command", "activations of a whole hand command (FIST from OPEN, tendon "
-           "lengths in, the ten shipped networks) vs 20 bare ndarray.dot calls of the same "
-           "shapes", base, cand)
+    record("ahnn.hand_command_separate", "the same activations with one forward per network "
+           "(ten forwards) vs 20 bare ndarray.dot calls of the same shapes", base, cand)
 
 
 if __name__ == "__main__":

@@ -2,7 +2,8 @@
 
 Each mode trains from the same initial weights (a) until E falls below a level both reach,
 timing it, and (b) for a fixed budget, reporting the E reached and whether EMAX was.
-Run: ``python bench/bench_training.py [--budget SECONDS]`` (default 60).
+Run: ``python bench/bench_training.py [--budget SECONDS]`` (default 60). Adam runs with the
+shipped schedule (``training.ADAM``: rate 0.02 decaying toward 0.0002 over 1.2 M epochs).
 """
 
 import argparse
@@ -23,10 +24,10 @@ LEVEL = 0.5  # an E both modes reach within a minute
 
 
 def run(mode, X, D, hidden, emax, budget):
+    """Train from seed 0 with the shipped settings of ``mode`` (Adam: its decaying rate)."""
     net = Network(X.shape[1], hidden, D.shape[1], seed=0)
-    options = {"lr": ADAM["lr"]} if mode == "adam" else {}
-    return train(net, X, D, mode=mode, emax=emax, max_seconds=budget, max_cycles=10**7,
-                 **options)
+    options = dict(ADAM) if mode == "adam" else {"max_cycles": 10**7}
+    return train(net, X, D, mode=mode, emax=emax, max_seconds=budget, **options)
 
 
 def main():
@@ -47,8 +48,8 @@ def main():
                to_level["thesis"].seconds, to_level["adam"].seconds)
         full = {m: run(m, X, D, hidden, EMAX["ffenn"], budget) for m in ("thesis", "adam")}
         for mode, r in full.items():
-            print(f"10-{hidden}-5 {mode}, {budget:.0f} s budget: {r.cycles} cycles, best E "
-                  f"{r.best_E:.4f}, EMAX {EMAX['ffenn']} "
+            print(f"10-{hidden}-5 {mode}, {budget:.0f} s budget: {r.cycles} cycles, "
+                  f"{r.seconds:.1f} s, best E {r.best_E:.4f}, EMAX {EMAX['ffenn']} "
                   f"{'reached' if r.reached_emax else 'not reached'}")
 
 

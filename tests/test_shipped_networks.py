@@ -33,15 +33,34 @@ def test_weights_were_trained_on_the_shipped_training_split(digit, kind):
     assert meta["digit"] == digit and meta["training_mode"] == "adam"
 
 
-@pytest.mark.parametrize("digit, kind", CASES)
-def test_heldout_accuracy_beats_the_thesis(digit, kind):
-    """Held-out patterns (never trained on): at least 96 % within +-1 % (the thesis: 64 % of
-    its FFENN test set) and at least 99.5 % within +-3 % (thesis: 99.5 %)."""
-    ps, net, _ = shipped(digit, kind)
-    X, D = ps.X[ps.heldout], ps.D[ps.heldout]
-    counts = within_band_counts(net, X, D, bands=(0.01, 0.03))
-    assert counts[0.01] >= 0.96 * len(X)
-    assert counts[0.03] >= 0.995 * len(X)
+NETWORKS = sorted({net_for(d, k) for d, k in CASES})
+
+
+def per_network(net_name):
+    """[(digit, patterns, network, tendons)] of every digit a network kind serves."""
+    return [(d, *shipped(d, k)) for d, k in CASES if net_for(d, k) == net_name]
+
+
+@pytest.mark.parametrize("net_name", NETWORKS)
+def test_heldout_accuracy_meets_the_goal(net_name):
+    """Held-out patterns (never trained on), summed over the digits: at least 99 % within +-1 %
+    (the thesis: 64 % of its FFENN test set) and all within +-3 %, except the thumb's flexion
+    network's four case-31 patterns (docs/networks.md)."""
+    n = within_1 = within_3 = 0
+    for _, ps, net, _ in per_network(net_name):
+        X, D = ps.X[ps.heldout], ps.D[ps.heldout]
+        counts = within_band_counts(net, X, D, bands=(0.01, 0.03))
+        n, within_1, within_3 = n + len(X), within_1 + counts[0.01], within_3 + counts[0.03]
+    assert within_1 >= 0.99 * n
+    assert within_3 == n - (4 if net_name == "thumb_ffenn" else 0)
+
+
+@pytest.mark.parametrize("net_name", NETWORKS)
+def test_closed_loop_fingertips_within_a_millimetre_for_99_percent(net_name):
+    tips = np.concatenate([
+        closed_loop(MODELS, build_skeleton(default_spec()), d, net, tendons, ps)[0]
+        for d, ps, net, tendons in per_network(net_name)])
+    assert np.mean(tips <= 1.0) >= 0.99
 
 
 @pytest.mark.parametrize("digit", DIGITS)
@@ -49,3 +68,21 @@ def test_abduction_closed_loop_within_a_millimetre(digit):
     ps, net, tendons = shipped(digit, "abd")
     tips, _ = closed_loop(MODELS, build_skeleton(default_spec()), digit, net, tendons, ps)
     assert np.max(tips) < 1.0
+
+
+def test_whole_hand_activations_equal_the_digits_one_by_one():
+    from tendon_hand.core.postures import posture_angles
+
+    rng = np.random.default_rng(4)
+    for start, end in (("OPEN", "CLOSE"), ("HOOK", "OPEN")):
+        q0 = {d: posture_angles(MODELS[d], start) for d in DIGITS}
+        q1 = {d: posture_angles(MODELS[d], end) for d in DIGITS}
+        q0["index"] = MODELS["index"].clamp(q0["index"] + rng.uniform(0, 30, 4))
+        now = {d: MODELS[d].lengths(q0[d]) for d in DIGITS}
+        goal = {d: MODELS[d].lengths(q1[d]) for d in DIGITS}
+        whole = AHNN_.hand_activations(now, goal)
+        for d in DIGITS:
+            one = AHNN_.activations(MODELS[d], q0[d], q1[d])
+            assert whole[d].keys() == one.keys()
+            np.testing.assert_allclose([whole[d][t] for t in one], list(one.values()),
+                                       atol=1e-12)

@@ -13,8 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .anatomy import DIGITS, FINGERS
-from .network import load_weights
+from .anatomy import DIGITS, FINGERS, tendons
+from .network import NetworkStack, load_weights
 from .patterns import NETS, net_for
 from .solver import cascade
 
@@ -82,6 +82,50 @@ class AHNN:
 
     def __init__(self, nets):
         self.nets = nets  # digit -> DigitNets
+        self._stacks = None  # per kind: (NetworkStack, [(digit, tendon indices)]), built lazily
+
+    def _stacked(self):
+        """The five flexion and the five abduction networks each as one NetworkStack.
+
+        The thumb's networks have the fingers' shapes (10-n-5 and 4-5-2), so one stack per
+        kind serves the hand. With each stack the rows of its input matrix as indices into
+        the hand's lengths laid end to end (all goals, then all current lengths, digit by
+        digit): one gather builds the input. Empty when the shapes differ.
+        """
+        if self._stacks is None:
+            offsets = np.cumsum([0] + [len(tendons(d)) for d in DIGITS])
+            total = offsets[-1]
+            stacks = []
+            for kind in KINDS:
+                nets = [getattr(self.nets[d], kind) for d in DIGITS]
+                if len({(n.shape, n.bias) for n in nets}) != 1:
+                    stacks = []
+                    break
+                names = [getattr(self.nets[d], f"{kind}_tendons") for d in DIGITS]
+                rows = []
+                for k, (d, ts) in enumerate(zip(DIGITS, names, strict=True)):
+                    own = [offsets[k] + tendons(d).index(t) for t in ts]
+                    rows.append(own + [total + i for i in own])
+                stacks.append((NetworkStack(nets), np.array(rows), names))
+            self._stacks = stacks
+        return self._stacks
+
+    def hand_activations(self, current, goal):
+        """{digit: {tendon: activation}} of the whole hand in two stacked forwards.
+
+        ``current`` and ``goal`` map each digit to its normalised tendon lengths (all its
+        tendons, ``anatomy.tendons`` order). Equal to :meth:`activations` digit by digit.
+        """
+        stacks = self._stacked()
+        if not stacks:
+            return {d: self._digit_activations(d, np.asarray(current[d]), np.asarray(goal[d]))
+                    for d in DIGITS}
+        flat = np.concatenate([goal[d] for d in DIGITS] + [current[d] for d in DIGITS])
+        out = {d: {} for d in DIGITS}
+        for stack, rows, names in stacks:
+            for d, ts, y in zip(DIGITS, names, stack.forward(flat[rows]).tolist(), strict=True):
+                out[d].update((t, min(max(v, 0.0), 1.0)) for t, v in zip(ts, y, strict=True))
+        return out
 
     @classmethod
     def load(cls, directory=WEIGHTS_DIR):
@@ -111,14 +155,16 @@ class AHNN:
         a command such as ABDUCT asks for the DI fully pulled even where the bent knuckle
         limits how far the finger can follow.
         """
-        nets = self.nets[model.digit]
-        current = model.lengths(q)
         target = model.lengths(goal) if goal_lengths is None else np.asarray(goal_lengths)
+        return self._digit_activations(model.digit, model.lengths(q), target)
+
+    def _digit_activations(self, digit, current, target):
+        nets = self.nets[digit]
         out = {}
-        for net, tendons in ((nets.flex, nets.flex_tendons), (nets.abd, nets.abd_tendons)):
-            index = [model.tendon_index(t) for t in tendons]
+        for net, names in ((nets.flex, nets.flex_tendons), (nets.abd, nets.abd_tendons)):
+            index = [tendons(digit).index(t) for t in names]
             x = np.concatenate([target[index], current[index]])
-            out.update(zip(tendons, np.clip(net.forward(x), 0.0, 1.0).tolist(), strict=True))
+            out.update(zip(names, np.clip(net.forward(x), 0.0, 1.0).tolist(), strict=True))
         return out
 
     def step(self, model, q, goal, goal_lengths=None, kinds=KINDS):

@@ -215,9 +215,11 @@ class _Segment:
         return model.pose(a + s * (b - a))
 
 
-def _digit_plan(ahnn, model, q0, goal):
-    """The segments taking one digit from ``q0`` to ``goal``, and a report of them."""
-    acts = ahnn.activations(model, q0, goal)
+def _digit_plan(ahnn, model, q0, goal, acts):
+    """The segments taking one digit from ``q0`` to ``goal``, and a report of them.
+
+    ``acts``: the AHNN's activations from ``q0`` toward ``goal`` (``AHNN.activations``).
+    """
     q = network_inbetween(ahnn, model, q0, acts, 1.0)
     segments = [_Segment("network", q0, q, activations=acts)]
     error = float(np.max(np.abs(q - goal)))
@@ -321,6 +323,10 @@ class _Builder:
         n = b - a
         info = {"start": a + self.start_frame, "end": b + self.start_frame, "from": labels[0],
                 "to": labels[1], "digits": {}}
+        # The whole hand's first activations in one go (two stacked forwards).
+        acts = self.ahnn.hand_activations(
+            {d: self.models[d].lengths(q0[d]) for d in DIGITS},
+            {d: self.models[d].lengths(goal[d]) for d in DIGITS})
         for d in DIGITS:
             model = self.models[d]
             if np.max(np.abs(np.asarray(q0[d]) - goal[d])) <= EXACT_DEG:
@@ -328,7 +334,7 @@ class _Builder:
                     self.q[d][i] = goal[d]
                 continue
             segments, report = _digit_plan(self.ahnn, model, np.asarray(q0[d], float),
-                                           np.asarray(goal[d], float))
+                                           np.asarray(goal[d], float), acts[d])
             info["digits"][d] = report
             for j, qj in enumerate(_digit_frames(self.ahnn, model, segments, goal[d], n),
                                    start=1):

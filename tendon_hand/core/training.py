@@ -22,9 +22,15 @@ from .solver import bases
 PATTERNS_DIR = Path(__file__).resolve().parent.parent / "data" / "patterns"
 # Hidden units: the thesis's 9 for the flexion networks cannot fit this solver's patterns (E
 # levels off near 0.03, docs/networks.md); following its own rule ("if the ANN fails to
-# converge, more hidden nodes would be required") we use 15, the top of the range it tried.
-HIDDEN = {"ffenn": 15, "faann": FAANN_SHAPE[1], "thumb_ffenn": 15, "thumb_faann": 5}
+# converge, more hidden nodes would be required") we use 20: with 15 (the top of the range it
+# tried) E stalled at 0.003-0.004, above EMAX, after 1.2 M epochs; with 20 it reaches EMAX in
+# 1-3 minutes.
+HIDDEN = {"ffenn": 20, "faann": FAANN_SHAPE[1], "thumb_ffenn": 20, "thumb_faann": 5}
+# The thesis's stopping errors; thesis mode stops there.
 EMAX = {"ffenn": 0.002, "faann": 0.001, "thumb_ffenn": 0.002, "thumb_faann": 0.001}
+# Adam (the shipped weights) trains to half of them: at the thesis's EMAX 0.6-1.5 % of the
+# held-out patterns stay outside +-1 %, at half under 1 % (docs/networks.md).
+ADAM_EMAX = {net: e / 2 for net, e in EMAX.items()}
 # Adam settings of the shipped weights (mode "adam"); thesis mode uses the thesis's rate 0.1.
 ADAM = {"lr": 0.02, "lr_final": 0.0002, "max_cycles": 1_200_000}
 THESIS_MAX_CYCLES = 200_000
@@ -66,8 +72,9 @@ def train_digit_net(models, digit, kind, *, mode="adam", seed=0, hidden=None,
     net = Network(2 * k, hidden or HIDDEN[net_name], k, seed=seed)
     X, D = ps.X[ps.train], ps.D[ps.train]
     options = ADAM if mode == "adam" else {"max_cycles": THESIS_MAX_CYCLES}
-    result = train(net, X, D, mode=mode, emax=EMAX[net_name], max_seconds=max_seconds,
-                   seed=seed, **options)
+    emax = (ADAM_EMAX if mode == "adam" else EMAX)[net_name]
+    result = train(net, X, D, mode=mode, emax=emax, max_seconds=max_seconds, seed=seed,
+                   **options)
     meta = {"seed": seed, "data_hash": data_hash(X, D), "digit": digit, "network": net_name,
             "tendons": list(NETS[net_name].tendons), "seconds": round(result.seconds, 2),
             **result.metadata()}
@@ -76,7 +83,7 @@ def train_digit_net(models, digit, kind, *, mode="adam", seed=0, hidden=None,
     save_weights(weights_path(digit, kind, weights_dir), net, meta)
     save_patterns(ps, patterns_path(digit, kind, patterns_dir))
     log(f"{digit:6s} {kind:4s} {mode}: {result.cycles} cycles, E={result.best_E:.5f} "
-        f"(EMAX {EMAX[net_name]}: {'reached' if result.reached_emax else 'not reached'}), "
+        f"(EMAX {emax}: {'reached' if result.reached_emax else 'not reached'}), "
         f"{result.seconds:.1f} s")
     return meta
 
