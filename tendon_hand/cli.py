@@ -207,7 +207,8 @@ def build_parser():
                            help="training algorithm (default: adam; docs/networks.md)")
             p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
             p.add_argument("--max-seconds", type=_positive, default=None,
-                           help="time limit per network (default: until EMAX)")
+                           help="time limit per network (default: until its target E, "
+                                "docs/networks.md)")
             p.add_argument("--digit", choices=DIGITS, help="only this digit")
             p.add_argument("--kind", choices=("flex", "abd"), help="only this network kind")
             p.set_defaults(func=_cmd_train)

@@ -64,9 +64,10 @@ class HandlerState:
     evaluations: int = 0  # hands posed (counters for tests and the benchmark)
     writes: int = 0  # poses that changed a bone rotation
     predicted: int = 0  # hands posed ahead of a frame by the pre handler
-    # (object name, armature name) -> {(frame, subframe): values key read there}
+    # (object name_full, armature name_full) -> {(frame, subframe): values key read there}
     seen: dict = field(default_factory=dict)
-    ahead: dict = field(default_factory=dict)  # object name -> key posed by the pre handler
+    # object name_full -> (values key, RigModel) the pre handler posed it with this frame
+    ahead: dict = field(default_factory=dict)
 
     def reset(self):
         self.busy = False
@@ -82,9 +83,9 @@ def _pose_evaluated(depsgraph, frame=None):
     """Pose every hand of the depsgraph's view layer from its evaluated tendon values.
 
     ``frame``: ``(frame, subframe)`` when called for a frame change; the values read are
-    remembered for the pre handler, and a hand it posed from the same values is left as is.
-    Objects of collections excluded from the view layer are not evaluated, so not posed
-    (they are when the collection comes back: a depsgraph update).
+    remembered for the pre handler, and a hand it posed from the same values with the same
+    model is left as is. Objects of collections excluded from the view layer are not
+    evaluated, so not posed (they are when the collection comes back: a depsgraph update).
     """
     viewport = depsgraph.mode == "VIEWPORT"
     ahead, STATE.ahead = STATE.ahead, {}
@@ -92,17 +93,19 @@ def _pose_evaluated(depsgraph, frame=None):
         arm = obj.data
         if source[2] and rigdata.adopt_raw(arm):
             logger.info("%s: adopted rig data stored by the rig builder", arm.name)
-        name = obj.name
+        name = obj.name_full
         try:
             rig = rigdata.rig_model(arm, source)
             key = rig.read_key(arm.evaluated_get(depsgraph))
-            predicted = ahead.get(name)
+            predicted, used = ahead.get(name, (None, None))
+            if used is not rig:
+                predicted = None  # posed with another model (measurements changed since)
             changed = predicted != key and posing.pose_object(obj, key, rig)
         except rigdata.RigError as error:
             posing.warn_once(obj, f"{error}; the handler skips it")
             continue
         if frame is not None:
-            seen = STATE.seen.setdefault((name, rig.armature), {})
+            seen = STATE.seen.setdefault((name, arm.name_full), {})
             if predicted is not None and predicted != key:
                 seen.clear()  # the frames' values changed: predictions from before are stale
             elif len(seen) >= _SEEN_SIZE:
@@ -114,22 +117,22 @@ def _pose_evaluated(depsgraph, frame=None):
         STATE.writes += changed
 
 
-def _pose_ahead(frame):
-    """Pose the hands whose values at ``frame`` were read before (see the module doc)."""
-    for (name, arm_name), seen in STATE.seen.items():
-        key = seen.get(frame)
+def _pose_ahead(view_layer, frame):
+    """Pose the hands of ``view_layer`` whose values at ``frame`` were read before.
+
+    The same hands, with the same checks, as the post handler poses (see the module doc).
+    """
+    for obj, source in rigdata.hand_objects(view_layer):
+        seen = STATE.seen.get((obj.name_full, obj.data.name_full))
+        key = None if seen is None else seen.get(frame)
         if key is None:
             continue
-        obj = bpy.data.objects.get(name)
-        # The model as the post handler last checked it; a stale one is corrected there.
-        rig = rigdata.cached_model(arm_name)
-        if rig is None or obj is None or obj.data is None or obj.data.name != arm_name:
-            continue
         try:
+            rig = rigdata.rig_model(obj.data, source)
             posing.pose_object(obj, key, rig)
         except rigdata.RigError:
             continue  # the post handler reports it
-        STATE.ahead[name] = key
+        STATE.ahead[obj.name_full] = (key, rig)
         STATE.predicted += 1
 
 
@@ -148,9 +151,10 @@ def _frame(scene):
 
 
 @persistent
-def on_frame_change_pre(scene, _depsgraph=None):
+def on_frame_change_pre(scene, depsgraph=None):
     if STATE.seen:
-        _guarded(_pose_ahead, _frame(scene))
+        view_layer = depsgraph.view_layer if depsgraph is not None else bpy.context.view_layer
+        _guarded(_pose_ahead, view_layer, _frame(scene))
 
 
 @persistent

@@ -49,7 +49,6 @@ class RigModel:
     tendons); the others never change the pose, so the handlers do not read them.
     """
 
-    armature: str  # name of the armature it was built for
     text: str  # the stored measurements (TOML) the models were built from
     side: str
     models: dict
@@ -59,13 +58,13 @@ class RigModel:
     memo: dict = field(default_factory=dict, compare=False)
 
     @classmethod
-    def build(cls, armature, text, spec, side):
+    def build(cls, text, spec, side):
         models = hand_models(spec)
         inputs = {d: tuple(sorted(t for _, t in models[d].determining)) for d in DIGITS}
         # attrgetter of two or more names returns a tuple, read at C speed (the handlers'
         # per-frame cost, bench/bench_frames.py); every digit has at least two.
         readers = tuple((d, attrgetter(*(tendons(d)[k] for k in inputs[d]))) for d in DIGITS)
-        return cls(armature, text, side, models, build_skeleton(spec, side), inputs, readers)
+        return cls(text, side, models, build_skeleton(spec, side), inputs, readers)
 
     def read_key(self, arm):
         """The values key of an armature (original or evaluated datablock)."""
@@ -96,7 +95,7 @@ class RigModel:
         return found
 
 
-_MODELS = {}  # armature name -> RigModel
+_MODELS = {}  # armature name_full (a linked one names its library) -> RigModel
 
 
 def reset():
@@ -220,27 +219,20 @@ def rig_model(arm, info=None):
     text, side = (info or _source(arm))[:2]
     if not text:
         raise RigError(f"armature {arm.name!r} is not a tendon hand rig")
-    rig = _MODELS.get(arm.name)
-    # Comparing the text is a memcmp; hashing it would cost more than the rest of a frame.
+    name = arm.name_full
+    rig = _MODELS.get(name)
+    # Comparing the text is a memcmp, cheaper than hashing it (the handlers do this per frame).
     if rig is None or rig.text != text or rig.side != side:
         try:
             spec = spec_from_toml_text(text, f"armature {arm.name!r}")
-            rig = RigModel.build(arm.name, text, spec, side)
+            rig = RigModel.build(text, spec, side)
         except TendonHandError as error:
             raise RigError(f"armature {arm.name!r}: stored measurements unusable: "
                            f"{error}") from None
         if len(_MODELS) >= _MODELS_SIZE:
             _MODELS.clear()
-        _MODELS[arm.name] = rig
+        _MODELS[name] = rig
     return rig
-
-
-def cached_model(arm_name):
-    """The RigModel last built for the armature named ``arm_name`` (None if none), unchecked.
-
-    For predictions only: :func:`rig_model` checks it against the stored measurements.
-    """
-    return _MODELS.get(arm_name)
 
 
 # -- tendon values -------------------------------------------------------------------------
@@ -265,6 +257,6 @@ def log_move(arm, move):
         entries.remove(0)
 
 
-__all__ = ["MOVE_LOG_SIZE", "RigError", "RigModel", "adopt_raw", "cached_model", "forget_poses",
+__all__ = ["MOVE_LOG_SIZE", "RigError", "RigModel", "adopt_raw", "forget_poses",
            "hand_objects", "is_tendon_rig", "log_move", "objects_using", "read_all",
            "read_values", "reset", "rig_info", "rig_model", "rig_object"]

@@ -320,15 +320,22 @@ def test_segment_distance_against_sampling():
 
 @settings(max_examples=200, deadline=None)
 @given(orientation=st.sampled_from(sorted(ORIENTATIONS)), side=st.sampled_from(["R", "L"]),
-       flex=st.floats(-89.0, 89.0), deviation=st.floats(-60.0, 60.0),
-       rotation=st.floats(-179.0, 179.0))
+       flex=st.floats(-90.0, 90.0) | st.sampled_from([-90.0, 90.0, -89.9999, 89.9999]),
+       deviation=st.floats(-60.0, 60.0), rotation=st.floats(-179.0, 179.0),
+       single=st.booleans())
 def test_a_wrist_rotation_decomposes_into_a_wrist_pose(orientation, side, flex, deviation,
-                                                        rotation):
+                                                        rotation, single):
     r = hs.wrist_matrix(WristPose(orientation, flex, deviation, rotation), side)
+    if single:  # as read from Blender (float32 matrices)
+        r = r.astype(np.float32).astype(np.float64)
+        u, _, vt = np.linalg.svd(r)
+        r = u @ vt
     pose = hs.wrist_pose_from_matrix(r, side)
-    np.testing.assert_allclose(hs.wrist_matrix(pose, side), r, atol=1e-9)
+    np.testing.assert_allclose(hs.wrist_matrix(pose, side), r, atol=1e-5 if single else 1e-9)
     size = abs(pose.flex) + abs(pose.deviation) + abs(pose.rotation)
-    assert size <= abs(flex) + abs(deviation) + abs(rotation) + 1e-6  # the simplest reading
+    if abs(flex) < 89.0:  # near +-90 rotation and deviation trade places (gimbal lock)
+        slack = 1e-3 if single else 1e-6  # the float32 rounding moves the angles a little
+        assert size <= abs(flex) + abs(deviation) + abs(rotation) + slack  # the simplest
 
 
 def test_a_wrist_pose_reads_the_nearest_orientation():
@@ -336,6 +343,7 @@ def test_a_wrist_pose_reads_the_nearest_orientation():
     pose = hs.wrist_pose_from_matrix(down)
     assert pose.orientation == "DOWN"
     assert (pose.flex, pose.deviation, pose.rotation) == pytest.approx((5.0, 0.0, 0.0))
-    assert hs.wrist_pose_from_matrix(np.eye(3)).orientation in ORIENTATIONS
+    np.testing.assert_allclose(hs.wrist_matrix(hs.wrist_pose_from_matrix(np.eye(3))),
+                               np.eye(3), atol=1e-12)
     with pytest.raises(InputError, match="not a proper rotation"):
         hs.wrist_pose_from_matrix(np.diag([1.0, 1.0, -1.0]))

@@ -45,7 +45,8 @@ def per_network(net_name):
 def test_heldout_accuracy_meets_the_goal(net_name):
     """Held-out patterns (never trained on), summed over the digits: at least 99 % within +-1 %
     (the thesis: 64 % of its FFENN test set) and all within +-3 %, except the thumb's flexion
-    network's four case-31 patterns (docs/networks.md)."""
+    network's four case-31 patterns (docs/networks.md): a count tied to these weights, to be
+    revisited when they are retrained."""
     n = within_1 = within_3 = 0
     for _, ps, net, _ in per_network(net_name):
         X, D = ps.X[ps.heldout], ps.D[ps.heldout]

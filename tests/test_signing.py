@@ -141,10 +141,10 @@ def test_inbetweens_are_shares_of_the_network_activations(db, hand, ahnn):
         model = hand.models[digit]
         q0, goal = timeline.q[digit][a], timeline.q[digit][b]
         acts = ahnn.activations(model, q0, goal)
-        if signing.smoothstep(1 / n) > report["network_share"]:
+        if signing.smoothstep(1 / n) > report["network_motion_share"]:
             continue  # the first in-between is past the network's share of the motion
         checked += 1
-        share = signing.smoothstep(1 / n) / report["network_share"]
+        share = signing.smoothstep(1 / n) / report["network_motion_share"]
         expected = signing.network_inbetween(ahnn, model, q0, acts, share)
         np.testing.assert_allclose(timeline.q[digit][a + 1], expected, atol=1e-7)
         # The whole activation is one AHNN step.

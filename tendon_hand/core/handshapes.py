@@ -891,8 +891,8 @@ def wrist_pose_from_matrix(rotation, side="R"):
     Of the presentation orientations, the one that needs the smallest wrist angles on top
     (within ``WRIST_BOUNDS``) is taken, so a hand turned a little from P's reads as DOWN
     plus a few degrees. ``wrist_matrix = O @ Ry(a) @ Rx(b) @ Rz(c)`` is inverted for each
-    orientation O; near flexion +-90 degrees (gimbal lock) any one of the equivalent
-    decompositions is returned.
+    orientation O; at flexion +-90 degrees (gimbal lock) the deviation is taken as 0 and the
+    rotation carries the turn about the shared axis.
     """
     r = np.asarray(rotation, dtype=float)
     if r.shape != (3, 3) or not np.all(np.isfinite(r)) \
@@ -903,8 +903,12 @@ def wrist_pose_from_matrix(rotation, side="R"):
     for name in ORIENTATIONS:
         m = orientation_matrix(name, side).T @ r
         b = math.asin(max(-1.0, min(1.0, -m[1, 2])))
-        a = math.atan2(m[0, 2], m[2, 2])
-        c = math.atan2(m[1, 0], m[1, 1])
+        if math.hypot(m[1, 0], m[1, 1]) < 1e-6:  # cos(flexion): below this atan2 is noise
+            # Flexion +-90: rotation and deviation turn about one axis; put it all in the
+            # rotation (m = Ry(a) @ Rx(+-90) there has m[0,0] = cos a, m[2,0] = -sin a).
+            a, c = math.atan2(-m[2, 0], m[0, 0]), 0.0
+        else:
+            a, c = math.atan2(m[0, 2], m[2, 2]), math.atan2(m[1, 0], m[1, 1])
         angles = {"flex": -math.degrees(b), "deviation": -sign * math.degrees(c),
                   "rotation": sign * math.degrees(a)}
         if any(not low - 1e-6 <= angles[k] <= high + 1e-6
@@ -917,7 +921,9 @@ def wrist_pose_from_matrix(rotation, side="R"):
             best = (size, WristPose(name, **angles))
     if best is None:
         raise InputError("the hand's rotation needs a wrist deviation beyond "
-                         f"{WRIST_BOUNDS['deviation'][1]:g} degrees from every orientation")
+                         f"{WRIST_BOUNDS['deviation'][1]:g} degrees from every orientation; "
+                         "turn the hand nearer to a signing orientation, or save without "
+                         "the wrist")
     return best[1]
 
 

@@ -22,8 +22,9 @@ frames), resolves each letter's pose (``handshapes.resolve``) and fills every fr
   resort the remaining change of the tendon lengths themselves, through the pure pose
   function. Every step of these later phases is also shown as growing shares of a
   tendon-space change, and each step gets a share of the transition's eased progress in
-  proportion to the joint motion it makes, so the digit moves at the easing's speed
-  whichever phase moves it. The last frame of every
+  proportion to the joint motion between its ends, so no phase is given frames it does not
+  use. Within a step the motion follows the cascade (slack taken up, stages one after
+  another), so it is not uniform. The last frame of every
   transition is the next letter's exact pose. ``Timeline.transitions`` records, per
   transition and digit, which phases ran; ``Timeline.network_reached`` says per transition
   whether the networks alone reached the goal.
@@ -141,9 +142,9 @@ class Timeline:
     transitions : one dict per transition: "start", "end" (frames), "from", "to" (letters, or
         None for the hand's starting pose), "network_reached" (True / False; None when no
         digit had to move) and "digits": {digit: {"network": reached alone, "error_deg":
-        after the network's step, "network_share" (of the digit's joint motion, and so of
-        the transition's eased progress),
-        "drive_steps", "solver_moves", "set_lengths"}} for the digits that moved
+        after the network's step, "network_motion_share" (the network step's share of the
+        digit's joint motion, and so of the transition's eased progress), "drive_steps",
+        "solver_moves", "set_lengths"}} for the digits that moved
     """
 
     fps: float
@@ -241,7 +242,7 @@ def _digit_plan(ahnn, model, q0, goal, acts):
     total = travel.sum()
     for seg, t in zip(segments, travel, strict=True):
         seg.weight = t / total if total > 0.0 else 1.0 / len(segments)
-    report["network_share"] = segments[0].weight
+    report["network_motion_share"] = segments[0].weight
     return segments, report
 
 

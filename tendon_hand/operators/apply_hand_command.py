@@ -55,7 +55,7 @@ class TENDONHAND_OT_apply_hand_command(RigOperator, bpy.types.Operator):
         start_wrist = (np.array(obj.matrix_basis.to_3x3().normalized())
                        if self.use_wrist else None)
 
-        def plan(_progress):  # one command: quick, the bar only shows the keys being written
+        def plan(_progress):  # one command plans in a blink: no progress to report
             return plan_command(self.command, db, commanddb.current_hand(obj),
                                 frames=self.frames, start_frame=scene.frame_current,
                                 fps=_bake.scene_fps(scene), start_wrist=start_wrist)

@@ -199,3 +199,38 @@ def test_a_wrong_prediction_is_corrected_in_the_same_frame(keyed):
     # The first wrong prediction dropped the stale ones; only frames read since are left.
     assert set(handlers.STATE.seen[(keyed.name, keyed.data.name)]) == {
         (12, 0.0), (13, 0.0), (24, 0.0)}
+
+
+def test_predictions_follow_changed_measurements(keyed):
+    play(keyed, range(1, 25))
+    data = keyed.data.tendon_hand
+    text = data.spec_toml or keyed.data["tendon_hand"]["spec_toml"]
+    assert "mcp_max = 74.0" in text
+    changed = text.replace("mcp_max = 74.0", "mcp_max = 60.0")
+    if data.spec_toml:
+        data.spec_toml = changed
+    else:
+        keyed.data["tendon_hand"]["spec_toml"] = changed
+    for k in (24, 12):
+        bpy.context.scene.frame_set(k)
+        np.testing.assert_allclose(euler_of(keyed), expected_euler(keyed), atol=1e-6)
+    middle = core_of(keyed)[1].index[("middle", "proximal")]
+    bpy.context.scene.frame_set(24)  # the fist: the middle MCP at its new limit
+    assert np.degrees(euler_of(keyed)[middle]).max() == pytest.approx(60.0, abs=1e-3)
+
+
+def test_a_hand_in_an_excluded_collection_is_not_posed_ahead(keyed):
+    play(keyed, range(1, 25))
+    coll = bpy.data.collections.new("Away")
+    bpy.context.scene.collection.children.link(coll)
+    for c in keyed.users_collection:
+        c.objects.unlink(keyed)
+    coll.objects.link(keyed)
+    bpy.context.view_layer.layer_collection.children["Away"].exclude = True
+    bpy.context.view_layer.update()  # as the UI does after the click
+    frozen = euler_of(keyed)
+    predicted = handlers.STATE.predicted
+    for k in (5, 17):
+        bpy.context.scene.frame_set(k)
+    assert handlers.STATE.predicted == predicted
+    np.testing.assert_array_equal(euler_of(keyed), frozen)

@@ -64,9 +64,14 @@ def animated(add_hand, tmp_path):
     return obj
 
 
-def test_render_follows_the_keys(animated, tmp_path):
+@pytest.mark.parametrize("played", [False, True], ids=["fresh", "after-playback"])
+def test_render_follows_the_keys(animated, tmp_path, played):
     obj = animated
     scene = bpy.context.scene
+    if played:  # the frame-change handlers now predict every frame from what they read
+        for k in range(1, 25):
+            scene.frame_set(k)
+        scene.frame_set(1)
     at_render = []
 
     def record(_scene, *_args):
