@@ -16,9 +16,10 @@ re-derives it: ``q = {digit: model.pose(values)}``, Euler angles from
     own depsgraph and leaves the original on the viewport's frame. The rotations go to the
     original pose bones; the object is tagged, and Blender's frame update runs a second,
     short evaluation pass that takes them in (for the viewport and for a render alike).
-    When the values are those the pre handler predicted, the bones already hold their pose
-    and nothing is written, so there is no second pass. A wrong prediction (keys edited,
-    drivers, NLA) is corrected here and that hand's predictions are dropped.
+    When the values (and the model) are those the pre handler posed the hand with, the
+    bones already hold their pose and nothing is written, so there is no second pass. A
+    wrong prediction (keys edited, drivers, NLA) is corrected here and that hand's
+    predictions are dropped.
 ``depsgraph_update_post``
     re-poses after edits that change values without a frame change: keyframes edited in the
     Graph Editor, undo, drivers, collections brought back into the view layer. Our own bone

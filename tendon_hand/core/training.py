@@ -28,7 +28,7 @@ PATTERNS_DIR = Path(__file__).resolve().parent.parent / "data" / "patterns"
 HIDDEN = {"ffenn": 20, "faann": FAANN_SHAPE[1], "thumb_ffenn": 20, "thumb_faann": 5}
 # The thesis's stopping errors; thesis mode stops there.
 EMAX = {"ffenn": 0.002, "faann": 0.001, "thumb_ffenn": 0.002, "thumb_faann": 0.001}
-# Adam (the shipped weights) trains to half of them: at the thesis's EMAX 0.6-1.5 % of the
+# Adam (the shipped weights) trains to half of them: at the thesis's EMAX 0.6-1.7 % of the
 # held-out patterns stay outside +-1 %, at half under 1 % (docs/networks.md).
 ADAM_EMAX = {net: e / 2 for net, e in EMAX.items()}
 # Adam settings of the shipped weights (mode "adam"); thesis mode uses the thesis's rate 0.1.
