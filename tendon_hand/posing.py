@@ -84,8 +84,8 @@ def _binding(obj, rig, name=None, bones=None):
     ``name``, ``bones``: the object's name and pose bones when the caller has them (every
     RNA read counts in the handlers' per-frame cost).
     """
-    name = name or obj.name
-    names = (bones or obj.pose.bones).keys()
+    name = obj.name if name is None else name
+    names = (obj.pose.bones if bones is None else bones).keys()
     bind = STATE.bindings.get(name)
     if bind is not None and bind.names == names:
         return bind
@@ -114,7 +114,7 @@ def write_euler(obj, bind, euler, known_changed=False, bones=None):
     ``known_changed``: the values changed since the last write, so the bones are not read
     back first. ``bones``: ``obj.pose.bones`` when the caller has it.
     """
-    bones = bones or obj.pose.bones
+    bones = obj.pose.bones if bones is None else bones  # (`or` would count the bones)
     current = None
     if not known_changed or bind.order is not None:
         current = np.empty(len(bones) * 3, dtype=np.float32)
