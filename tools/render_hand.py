@@ -28,7 +28,7 @@ import numpy as np  # noqa: E402
 from mathutils import Matrix, Vector  # noqa: E402
 
 from tendon_hand.assets import ASSET_PATH, append_default_hand, mesh_name  # noqa: E402
-from tendon_hand.core.anatomy import FINGERS  # noqa: E402
+from tendon_hand.core.postures import hand_shape_angles  # noqa: E402
 from tendon_hand.core.solver import Hand, euler_angles  # noqa: E402
 from tendon_hand.core.spec import spec_from_toml_text  # noqa: E402
 
@@ -43,20 +43,13 @@ BACKGROUND = (0.92, 0.92, 0.93)
 
 
 def pose_angles(spec, side, pose):
-    """Euler angles (19, 3) of the pose, from tendon moves in the core."""
+    """Euler angles (19, 3) of a ``postures.HAND_SHAPES`` pose, from tendon moves in the core."""
     h = Hand(spec, side)
-    if pose == "fist":
-        for finger in FINGERS:
-            h.move(finger, "FDP", 0.0)
-        h.move("thumb", "FPL", 0.0)
-        h.move("thumb", "OP", 0.0)
-    elif pose == "spread":
-        for finger in ("index", "ring", "pinky"):
-            h.move(finger, "DI", 0.0)
-        h.move("thumb", "APL", 0.0)
-    elif pose != "open":
-        raise ValueError(f"unknown pose {pose!r}")
-    return h.skeleton.names, euler_angles(h.skeleton, h.q)
+    try:
+        q = hand_shape_angles(h.models, pose)
+    except KeyError:
+        raise ValueError(f"unknown pose {pose!r}") from None
+    return h.skeleton.names, euler_angles(h.skeleton, q)
 
 
 def apply_pose(arm, spec, side, pose):

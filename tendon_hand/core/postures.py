@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .anatomy import DIGITS
 from .errors import SpecError
 from .solver import cascade
 
@@ -45,6 +46,22 @@ def posture_angles(model, name):
     for tendon, value in recipes[name]:
         q = cascade(model, q, tendon, value)
     return q
+
+
+# Whole-hand shapes the asset's renders and deformation tests show: a posture per digit, the
+# digits left out OPEN.
+HAND_SHAPES = {
+    "open": {},
+    "fist": {d: "CLOSE" for d in DIGITS},
+    "spread": {"index": "ABDUCT", "ring": "ABDUCT", "pinky": "ABDUCT", "thumb": "ABDUCT"},
+}
+
+
+def hand_shape_angles(models, name):
+    """``{digit: joint angles}`` of the HAND_SHAPES entry ``name`` for the digits of models."""
+    if name not in HAND_SHAPES:
+        raise KeyError(f"no hand shape {name!r} (known: {', '.join(HAND_SHAPES)})")
+    return {d: posture_angles(m, HAND_SHAPES[name].get(d, "OPEN")) for d, m in models.items()}
 
 
 def posture_lengths(model, name):

@@ -12,6 +12,7 @@ from tendon_hand import mesh as hand_mesh
 from tendon_hand.assets import ASSET_PATH, append_default_hand, armature_name, mesh_name
 from tendon_hand.core.anatomy import FINGERS, SIDES, bone_name, bone_names
 from tendon_hand.core.errors import SpecError
+from tendon_hand.core.postures import hand_shape_angles
 from tendon_hand.core.solver import Hand, euler_angles
 from tendon_hand.core.spec import spec_from_toml_text
 
@@ -40,16 +41,7 @@ def pose(arm, pose_name):
     """Pose bones from the core's tendon moves (the open hand for "open")."""
     side = arm.data["tendon_hand"]["side"]
     h = Hand(spec_of(arm), side)
-    if pose_name == "fist":
-        for finger in FINGERS:
-            h.move(finger, "FDP", 0.0)
-        h.move("thumb", "FPL", 0.0)
-        h.move("thumb", "OP", 0.0)
-    elif pose_name == "spread":
-        for finger in ("index", "ring", "pinky"):
-            h.move(finger, "DI", 0.0)
-        h.move("thumb", "APL", 0.0)
-    euler = euler_angles(h.skeleton, h.q)
+    euler = euler_angles(h.skeleton, hand_shape_angles(h.models, pose_name))
     for i, name in enumerate(h.skeleton.names):
         arm.pose.bones[name].rotation_euler = euler[i]
     bpy.context.view_layer.update()
