@@ -3,6 +3,7 @@
 from contextlib import contextmanager
 
 from .. import bake, commanddb
+from ..core.errors import TendonHandError
 
 PLAN_SHARE = 0.9  # of the progress bar: planning takes most of the time, writing keys little
 
@@ -42,13 +43,18 @@ def part(update, lo, hi):
     return lambda share: update(lo + (hi - lo) * share)
 
 
-def plan_and_bake(context, obj, plan, **options):
+def plan_and_bake(op, context, obj, plan, **options):
     """``plan(progress)`` (a core planner returning a Timeline), then ``bake.bake_timeline``,
-    under one progress bar. Returns ``(timeline, bake summary)``."""
-    with progress_bar(context) as update:
-        timeline = plan(part(update, 0.0, PLAN_SHARE))
-        summary = bake.bake_timeline(obj, timeline, scene=context.scene,
-                                     progress=part(update, PLAN_SHARE, 1.0), **options)
+    under one progress bar. Returns ``(timeline, bake summary)``, or None after reporting the
+    error on ``op`` (bad input, an unusable rig: nothing was written)."""
+    try:
+        with progress_bar(context) as update:
+            timeline = plan(part(update, 0.0, PLAN_SHARE))
+            summary = bake.bake_timeline(obj, timeline, scene=context.scene,
+                                         progress=part(update, PLAN_SHARE, 1.0), **options)
+    except TendonHandError as error:
+        op.report({"ERROR"}, str(error))
+        return None
     return timeline, summary
 
 

@@ -5,7 +5,6 @@ import numpy as np
 from bpy.props import BoolProperty, EnumProperty, IntProperty
 
 from .. import commanddb
-from ..core.errors import TendonHandError
 from ..core.signing import plan_command
 from . import _bake
 from ._common import RigOperator, usable_rig
@@ -60,12 +59,11 @@ class TENDONHAND_OT_apply_hand_command(RigOperator, bpy.types.Operator):
                                 frames=self.frames, start_frame=scene.frame_current,
                                 fps=_bake.scene_fps(scene), start_wrist=start_wrist)
 
-        try:
-            _, summary = _bake.plan_and_bake(context, obj, plan, wrist=self.use_wrist,
-                                             bake_bones=self.bake_bones)
-        except TendonHandError as error:
-            self.report({"ERROR"}, str(error))
+        done = _bake.plan_and_bake(self, context, obj, plan, wrist=self.use_wrist,
+                                   bake_bones=self.bake_bones)
+        if done is None:
             return {"CANCELLED"}
+        _, summary = done
         self.report({"INFO"}, f"Keyed {self.command} on {obj.name!r}: "
                     f"{_bake.frames_text(summary)}")
         return {"FINISHED"}

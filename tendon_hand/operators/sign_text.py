@@ -5,7 +5,6 @@ from bpy.props import BoolProperty, FloatProperty, StringProperty
 
 from .. import commanddb
 from ..core.commands import HOLD_RANGE, RATE_RANGE, Timing
-from ..core.errors import TendonHandError
 from ..core.signing import plan_signing
 from . import _bake
 from ._common import RigOperator, usable_rig
@@ -71,18 +70,17 @@ class TENDONHAND_OT_sign_text(RigOperator, bpy.types.Operator):
         scene = context.scene
         db = _bake.load_database(self)
         rate = self.rate if self.properties.is_property_set("rate") else None
+
         def plan(progress):
             return plan_signing(self.text, db, commanddb.current_hand(obj), rate=rate,
                                 hold=None if self.auto_hold else self.hold,
                                 fps=_bake.scene_fps(scene), start_frame=scene.frame_current,
                                 progress=progress)
 
-        try:
-            timeline, summary = _bake.plan_and_bake(context, obj, plan,
-                                                    bake_bones=self.bake_bones)
-        except TendonHandError as error:
-            self.report({"ERROR"}, str(error))
+        done = _bake.plan_and_bake(self, context, obj, plan, bake_bones=self.bake_bones)
+        if done is None:
             return {"CANCELLED"}
+        timeline, summary = done
         self.report({"INFO"}, _summary(self.text, timeline, summary))
         return {"FINISHED"}
 
