@@ -82,7 +82,7 @@ class AHNN:
 
     def __init__(self, nets):
         self.nets = nets  # digit -> DigitNets
-        self._stacks = None  # per kind: (NetworkStack, [(digit, tendon indices)]), built lazily
+        self._stacks = None  # [(NetworkStack, input rows, tendon names)] per kind, built lazily
 
     def _stacked(self):
         """The five flexion and the five abduction networks each as one NetworkStack.
