@@ -10,10 +10,11 @@ scene, each in its own collection; the one not measured is excluded from the vie
 Runs are interleaved and repeated; the figure is the median per frame. The handlers
 memoise poses per rig (a pure function of the values) and the values read at each frame
 (the pre handler's predictions), so a repeated run is a looping playback; a "cold" run
-empties both first, as on the first playback. For the bones-only hand a third run tags the
-posed object with a geometry update ('DATA', what a pose bone's RNA update sends) instead
-of the transform update the add-on sends, to show what that choice saves, and a fourth
-runs without the pre handler, to show what its predictions save.
+empties both first, as on the first playback, where the pre handler reads the values off
+the F-curves ahead. For the bones-only hand more runs show what each choice saves: tagging
+the posed object with a geometry update ('DATA', what a pose bone's RNA update sends)
+instead of a transform update, no pre handler at all (every pose written after the frame's
+evaluation), and a first playback without reading the F-curves ahead.
 
 Slider: one tendon move through the property update (cascade, all tendons of the digit
 written back, move log, bones written) against a bare set of a float property without an
@@ -124,6 +125,23 @@ def handlers_removed(names):
 
 
 @contextmanager
+def no_reading_ahead():
+    """Make the pre handler predict only frames seen before (as before it read F-curves)."""
+    saved = handlers._read_ahead
+    handlers._read_ahead = lambda *args: None
+    try:
+        yield
+    finally:
+        handlers._read_ahead = saved
+
+
+def forget_frames():
+    """Empty the pose memo and the predictions: the next run is a first playback."""
+    rigdata.forget_poses()
+    handlers.STATE.seen.clear()
+
+
+@contextmanager
 def pose_refresh(refresh):
     """Make the add-on tag posed objects with ``refresh`` instead of its choice."""
     saved = posing._POSE_REFRESH
@@ -149,19 +167,20 @@ def bench_frames(reps, skinned=False):
     all_handlers = [n for n, _ in handlers._HANDLERS]
     runs = {"tendon": [], "cold": [], "baked": []}
     if not skinned:
-        runs["data_tag"] = []
-        runs["post_only"] = []
+        runs.update(data_tag=[], post_only=[], cold_unread=[])
     for _ in range(reps):
         show_only("A")
         runs["tendon"].append(time_frames())
-        rigdata.forget_poses()
-        handlers.STATE.seen.clear()
+        forget_frames()
         runs["cold"].append(time_frames())
         if not skinned:
             with pose_refresh({"DATA"}):
                 runs["data_tag"].append(time_frames())
             with handlers_removed(["frame_change_pre"]):
                 runs["post_only"].append(time_frames())
+            forget_frames()
+            with no_reading_ahead():
+                runs["cold_unread"].append(time_frames())
         show_only("B")
         with handlers_removed(all_handlers):
             runs["baked"].append(time_frames())
@@ -185,7 +204,7 @@ def bench_frames(reps, skinned=False):
               med["baked"], med["tendon"]),
         entry(f"{name}_tendon_hand_cold_vs_baked",
               compares + "; first playback (pose memo and frame predictions emptied before "
-              "each run)", med["baked"], med["cold"]),
+              "each run; values read off the F-curves ahead)", med["baked"], med["cold"]),
     ]
     if not skinned:
         found.append(entry(f"{name}_tendon_hand_data_tag_vs_baked",
@@ -195,6 +214,10 @@ def bench_frames(reps, skinned=False):
                            compares + "; candidate without the frame_change_pre handler "
                            "(no predictions: every pose written after the frame's evaluation)",
                            med["baked"], med["post_only"]))
+        found.append(entry(f"{name}_tendon_hand_cold_unread_vs_baked",
+                           compares + "; first playback, candidate without reading the "
+                           "F-curves ahead (each pose solved alone and written after the "
+                           "frame's evaluation)", med["baked"], med["cold_unread"]))
     return found, runs
 
 
@@ -252,9 +275,10 @@ def main():
                   f"{', '.join(f'{v * 1e6:.0f}' for v in values)}")
     print(f"  slider move: median {statistics.median(moves) * 1e3:.3f} ms, "
           f"max {max(moves) * 1e3:.3f} ms")
-    ok_frames = max(frames[0]["ratio"], skinned[0]["ratio"]) <= GOAL_FRAME_RATIO
+    ok_frames = max(e["ratio"] for e in frames[:2] + skinned[:2]) <= GOAL_FRAME_RATIO
     ok_slider = slider[0]["candidate_s"] * 1e3 < GOAL_SLIDER_MS
-    print(f"goals: frame ratio <= {GOAL_FRAME_RATIO}: {'met' if ok_frames else 'MISSED'}; "
+    print(f"goals: frame ratio <= {GOAL_FRAME_RATIO} (looping and first playback): "
+          f"{'met' if ok_frames else 'MISSED'}; "
           f"slider < {GOAL_SLIDER_MS} ms: {'met' if ok_slider else 'MISSED'}")
     if not args.no_save:
         merge_results(frames + skinned + slider)

@@ -6,9 +6,13 @@ re-derives it: ``q = {digit: model.pose(values)}``, Euler angles from
 
 ``frame_change_pre``
     predicts: a frame already seen (the animation looping, scrubbing back) gets the values
-    key the post handler read at that frame last time, and the hand is posed from it before
-    Blender evaluates the frame, so the pose is taken in by the frame's one evaluation pass.
-    A prediction is never trusted: the post handler checks it (below).
+    key the post handler read at that frame last time; a frame not seen yet gets the values
+    its rig's F-curves give there, read ahead for the next frames of the scene's range too,
+    with their poses solved at once. The hand is posed from the prediction before Blender
+    evaluates the frame, so the pose is taken in by the frame's one evaluation pass. A
+    prediction is never trusted: the post handler checks it (below). The F-curves are not
+    read where they may not tell the values (NLA, drivers, a blended action), nor for a hand
+    they predicted wrong twice in a row, until an Action changes.
 ``frame_change_post``
     reads a frame's values from the *evaluated* armature of the depsgraph it is given. That
     is right for every depsgraph: for the viewport the evaluated values are also flushed to
@@ -38,8 +42,9 @@ per distinct set of values) and write the 57 rotations with one ``foreach_set``.
 tags the object with a transform update (``ID_RECALC_TRANSFORM``), which makes Blender sync
 and re-evaluate the pose without the pose rebuild a geometry update (what a pose bone's RNA
 update sends) costs. Written in the post handler, the pose needs a second evaluation pass
-(about 20 us for a hand without a mesh, more with its skin); the pre handler's prediction
-saves that pass on every frame seen before.
+(about 20 us for a hand without a mesh, more with its skin); the pre handler's predictions
+save that pass. Reading the F-curves ahead costs about 13 us per frame (``FCurve.evaluate``
+per determining tendon); solving those poses together (``DigitModel.pose_many``) about 10 us.
 """
 
 import logging
@@ -53,6 +58,7 @@ from . import posing, rigdata
 logger = logging.getLogger(__name__)
 
 _SEEN_SIZE = 4096  # frames remembered per hand for the pre handler's predictions
+_AHEAD = 240  # frames whose values one prediction miss reads off the F-curves
 _EDITED_TYPES = (bpy.types.Armature, bpy.types.Object, bpy.types.Action, bpy.types.Scene,
                  bpy.types.Collection)
 
@@ -63,18 +69,25 @@ class HandlerState:
 
     busy: bool = False  # a handler is running (re-entry guard)
     evaluations: int = 0  # hands posed (counters for tests and the benchmark)
-    writes: int = 0  # poses that changed a bone rotation
+    writes: int = 0  # poses written after an evaluation (each needs another pass)
     predicted: int = 0  # hands posed ahead of a frame by the pre handler
-    # (object name_full, armature name_full) -> {(frame, subframe): values key read there}
+    sampled: int = 0  # frames whose values were read off F-curves ahead
+    hands: int = 0  # hands the post handler found last time (0: the pre handler idles)
+    # (object name_full, armature name_full) -> {(frame, subframe): values key there}
     seen: dict = field(default_factory=dict)
     # object name_full -> (values key, RigModel) the pre handler posed it with this frame
     ahead: dict = field(default_factory=dict)
+    misses: dict = field(default_factory=dict)  # hand -> wrong predictions in a row
+    # hands whose F-curves do not tell their values: not read ahead until an Action changes
+    unsampled: set = field(default_factory=set)
 
     def reset(self):
         self.busy = False
-        self.evaluations = self.writes = self.predicted = 0
+        self.evaluations = self.writes = self.predicted = self.sampled = self.hands = 0
         self.seen.clear()
         self.ahead.clear()
+        self.misses.clear()
+        self.unsampled.clear()
 
 
 STATE = HandlerState()
@@ -90,7 +103,9 @@ def _pose_evaluated(depsgraph, frame=None):
     """
     viewport = depsgraph.mode == "VIEWPORT"
     ahead, STATE.ahead = STATE.ahead, {}
-    for obj, source in rigdata.hand_objects(depsgraph.view_layer):
+    hands = rigdata.hand_objects(depsgraph.view_layer)
+    STATE.hands = len(hands)
+    for obj, source in hands:
         arm = obj.data
         if source[2] and rigdata.adopt_raw(arm):
             logger.info("%s: adopted rig data stored by the rig builder", arm.name)
@@ -106,10 +121,18 @@ def _pose_evaluated(depsgraph, frame=None):
             posing.warn_once(obj, f"{error}; the handler skips it")
             continue
         if frame is not None:
-            seen = STATE.seen.setdefault((name, arm.name_full), {})
-            if predicted is not None and predicted != key:
-                seen.clear()  # the frames' values changed: predictions from before are stale
-            elif len(seen) >= _SEEN_SIZE:
+            hand = (name, arm.name_full)
+            seen = STATE.seen.setdefault(hand, {})
+            if predicted is None:
+                pass
+            elif predicted != key:
+                seen.clear()  # keys were edited: predictions from before are stale
+                misses = STATE.misses[hand] = STATE.misses.get(hand, 0) + 1
+                if misses > 1:  # wrong again, though read off the edited curves
+                    STATE.unsampled.add(hand)
+            elif STATE.misses:
+                STATE.misses.pop(hand, None)
+            if len(seen) >= _SEEN_SIZE:
                 seen.clear()
             seen[frame] = key
         if viewport:  # a render's frame is not the state the next slider move starts from
@@ -118,18 +141,51 @@ def _pose_evaluated(depsgraph, frame=None):
         STATE.writes += changed
 
 
-def _pose_ahead(view_layer, frame):
-    """Pose the hands of ``view_layer`` whose values at ``frame`` were read before.
+def _read_ahead(scene, arm, rig, hand, frame):
+    """The values key of ``hand`` at ``frame`` from its F-curves, or None.
 
-    The same hands, with the same checks, as the post handler poses (see the module doc).
+    Also reads the next frames of the scene's (preview) range not seen yet, up to _AHEAD,
+    and solves their poses at once, so a first playback is predicted like a replay.
+    """
+    if hand in STATE.unsampled:
+        return None
+    seen = STATE.seen.setdefault(hand, {})
+    if len(seen) + _AHEAD > _SEEN_SIZE:
+        seen.clear()
+    frames = [frame]
+    if scene.use_preview_range:
+        start, end = scene.frame_preview_start, scene.frame_preview_end
+    else:
+        start, end = scene.frame_start, scene.frame_end
+    if start <= frame[0] <= end:
+        frames += [(f, 0.0) for f in range(frame[0] + 1, min(frame[0] + _AHEAD, end + 1))
+                   if (f, 0.0) not in seen]
+    keys = rigdata.curve_keys(arm, rig, [f + sub for f, sub in frames])
+    if keys is None:
+        return None
+    rig.solve_ahead(keys)
+    seen.update(zip(frames, keys, strict=True))
+    STATE.sampled += len(frames)
+    return keys[0]
+
+
+def _pose_ahead(view_layer, scene, frame):
+    """Pose the hands of ``view_layer`` whose values at ``frame`` are known ahead.
+
+    Known: read at that frame before, or read off the F-curves (:func:`_read_ahead`). The
+    same hands, with the same checks, as the post handler poses (see the module doc).
     """
     for obj, source in rigdata.hand_objects(view_layer):
-        seen = STATE.seen.get((obj.name_full, obj.data.name_full))
+        arm = obj.data
+        hand = (obj.name_full, arm.name_full)
+        seen = STATE.seen.get(hand)
         key = None if seen is None else seen.get(frame)
-        if key is None:
-            continue
         try:
-            rig = rigdata.rig_model(obj.data, source)
+            rig = rigdata.rig_model(arm, source)
+            if key is None:
+                key = _read_ahead(scene, arm, rig, hand, frame)
+                if key is None:
+                    continue
             posing.pose_object(obj, key, rig)
         except rigdata.RigError:
             continue  # the post handler reports it
@@ -153,9 +209,9 @@ def _frame(scene):
 
 @persistent
 def on_frame_change_pre(scene, depsgraph=None):
-    if STATE.seen:
+    if STATE.hands:
         view_layer = depsgraph.view_layer if depsgraph is not None else bpy.context.view_layer
-        _guarded(_pose_ahead, view_layer, _frame(scene))
+        _guarded(_pose_ahead, view_layer, scene, _frame(scene))
 
 
 @persistent
@@ -168,7 +224,10 @@ def on_frame_change_post(scene, depsgraph=None):
 def on_depsgraph_update_post(_scene, depsgraph):
     if posing.STATE.writing:
         return
-    if any(isinstance(u.id, _EDITED_TYPES) for u in depsgraph.updates):
+    edited = [u.id for u in depsgraph.updates if isinstance(u.id, _EDITED_TYPES)]
+    if STATE.unsampled and any(isinstance(id_, bpy.types.Action) for id_ in edited):
+        STATE.unsampled.clear()  # curves edited: they may tell the values now
+    if edited:
         _guarded(_pose_evaluated, depsgraph)
 
 

@@ -21,10 +21,11 @@ from operator import attrgetter
 import bpy
 import numpy as np
 
+from . import anim
 from .core.anatomy import DIGITS, tendons
 from .core.errors import TendonHandError
 from .core.skeleton import build_skeleton
-from .core.solver import euler_angles
+from .core.solver import euler_angles, hand_euler
 from .core.spec import spec_from_toml_text
 from .core.tendons import hand_models
 
@@ -93,6 +94,23 @@ class RigModel:
                 self.memo.clear()
             self.memo[key] = found
         return found
+
+    def solve_ahead(self, keys):
+        """Put the poses of ``keys`` into the memo, solved all at once (the same values
+        :meth:`euler` gives; ``DigitModel.pose_many``)."""
+        new = [k for k in dict.fromkeys(keys) if k not in self.memo][:_MEMO_SIZE]
+        if not new:
+            return
+        if len(self.memo) + len(new) > _MEMO_SIZE:
+            self.memo.clear()
+        Q = {}
+        for i, digit in enumerate(DIGITS):
+            N = np.ones((len(new), len(tendons(digit))))
+            N[:, self.inputs[digit]] = [k[i] for k in new]
+            Q[digit] = self.models[digit].pose_many(N)
+        found = hand_euler(self.skeleton, Q).astype(np.float32).reshape(len(new), -1)
+        found.flags.writeable = False
+        self.memo.update(zip(new, found, strict=True))
 
 
 _MODELS = {}  # armature name_full (a linked one names its library) -> RigModel
@@ -236,6 +254,37 @@ def rig_model(arm, info=None):
 
 
 # -- tendon values -------------------------------------------------------------------------
+def curve_keys(arm, rig, times):
+    """Values keys of ``arm`` at scene times ``times``, read off its action's F-curves.
+
+    None when the action may not be all that sets the values: NLA tracks, drivers on the
+    tendons, an action blended or weakened. A tendon without an F-curve (or muted) keeps its
+    stored value. What Blender evaluates may still differ (another add-on's handler, say):
+    the handlers check every prediction against the evaluated values.
+    """
+    ad = arm.animation_data
+    if (ad is None or ad.action is None or len(ad.nla_tracks) or ad.use_tweak_mode
+            or ad.action_influence != 1.0 or ad.action_blend_type != "REPLACE"
+            or any(d.data_path.startswith("tendon_hand.") for d in ad.drivers)):
+        return None
+    curves = {fc.data_path: fc for fc in anim.fcurves(arm) if fc.array_index == 0}
+    data = arm.tendon_hand
+    columns, spans = [], []
+    for digit in DIGITS:
+        group = getattr(data, digit)
+        spans.append((len(columns), len(columns) + len(rig.inputs[digit])))
+        for k in rig.inputs[digit]:
+            name = tendons(digit)[k]
+            fc = curves.get(f"tendon_hand.{digit}.{name}")
+            if fc is None or fc.mute or (fc.group is not None and fc.group.mute):
+                columns.append([getattr(group, name)] * len(times))
+            else:
+                columns.append(list(map(fc.evaluate, times)))
+    # Blender clamps an animated value to the property's range.
+    rows = np.clip(np.array(columns).T, 0.0, 1.0).tolist()
+    return [tuple(tuple(row[a:b]) for a, b in spans) for row in rows]
+
+
 def read_values(arm, digit):
     """Tendon values of one digit (original or evaluated datablock), a tuple."""
     group = getattr(arm.tendon_hand, digit)
@@ -257,6 +306,6 @@ def log_move(arm, move):
         entries.remove(0)
 
 
-__all__ = ["MOVE_LOG_SIZE", "RigError", "RigModel", "adopt_raw", "forget_poses",
+__all__ = ["MOVE_LOG_SIZE", "RigError", "RigModel", "adopt_raw", "curve_keys", "forget_poses",
            "hand_objects", "is_tendon_rig", "log_move", "objects_using", "read_all",
            "read_values", "reset", "rig_info", "rig_model", "rig_object"]

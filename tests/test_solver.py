@@ -9,7 +9,8 @@ from hypothesis import strategies as st
 
 from tendon_hand.core.anatomy import DIGITS, FINGERS, tendons
 from tendon_hand.core.errors import InputError
-from tendon_hand.core.solver import Hand, cascade
+from tendon_hand.core.skeleton import build_skeleton
+from tendon_hand.core.solver import Hand, cascade, euler_angles, hand_euler
 from tendon_hand.core.spec import default_spec
 from tendon_hand.core.tendons import hand_models
 
@@ -172,6 +173,23 @@ def test_any_sequence_of_moves_stays_within_limits(sequence):
         # the state always agrees with the pure pose function
         assert hand.models[digit].pose(hand.lengths(digit)) == pytest.approx(hand.q[digit],
                                                                                abs=1e-6)
+
+
+@given(rows=st.lists(st.lists(values, min_size=8, max_size=8), min_size=1, max_size=6),
+       side=st.sampled_from("RL"))
+@settings(max_examples=100, deadline=None)
+def test_many_poses_at_once_are_the_one_pose_functions_values(rows, side):
+    # Exact equality: the handlers memoise either result for the same values key.
+    skeleton = build_skeleton(SPEC, side)
+    Q, q_rows = {}, []
+    for digit in DIGITS:
+        model = MODELS[digit]
+        N = [row[: len(model.tendons)] for row in rows]
+        Q[digit] = model.pose_many(N)
+        assert np.array_equal(Q[digit], [model.pose_list(n) for n in N])
+    for i in range(len(rows)):
+        q_rows.append(euler_angles(skeleton, {d: Q[d][i].tolist() for d in DIGITS}))
+    assert np.array_equal(hand_euler(skeleton, Q), q_rows)
 
 
 @pytest.mark.parametrize("digit", DIGITS)

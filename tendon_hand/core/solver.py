@@ -244,6 +244,18 @@ def digit_euler(skeleton, digit, Q):
     return e
 
 
+def hand_euler(skeleton, Q):
+    """Euler angles (N, 19, 3) in radians for N poses; ``Q`` maps digit -> (N, n_dofs).
+
+    :func:`euler_angles` for many poses (the same values).
+    """
+    e = np.zeros((len(next(iter(Q.values()))), len(skeleton.names), 3))
+    for digit in DIGITS:
+        first = skeleton.index[(digit, "metacarpal")]
+        e[:, first:first + len(segments(digit))] = digit_euler(skeleton, digit, Q[digit])
+    return e
+
+
 _ROLLED = (0,)  # only the thumb's metacarpal rolls (conjunct pronation); see euler_angles
 
 

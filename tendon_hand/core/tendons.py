@@ -235,6 +235,37 @@ class DigitModel:
             parts[part] = 0.0 if p < 0.0 else part_max[part] if p > part_max[part] else p
         return self.q_of(parts)
 
+    def pose_many(self, N):
+        """The pure pose function of many value sets at once: (m, n_tendons) -> (m, n_dofs).
+
+        The arithmetic of :meth:`pose_list` in the same order, so the results are identical;
+        for solving a whole animation ahead (bench/bench_frames.py), where one numpy call per
+        step over all frames beats a Python loop per frame.
+        """
+        N = np.asarray(N, dtype=float)
+        parts = np.zeros((len(N), len(self.parts)))
+        for part, tendon, others, w_part in self._solve:
+            v = N[:, tendon]
+            rest = 1.0 - np.where(np.isnan(v), 1.0, np.clip(v, 0.0, 1.0))
+            for k, w in others:
+                rest -= w * parts[:, k]
+            parts[:, part] = np.clip(rest / w_part, 0.0, self._part_max[part])
+        if self.thumb:
+            q = np.column_stack([parts[:, 0], parts[:, 1], parts[:, 2],
+                                 np.zeros(len(N)), parts[:, 3]])
+        else:
+            q = np.column_stack([parts[:, 0], parts[:, 1], parts[:, 2],
+                                 parts[:, 3] - parts[:, 4]])
+        q = np.clip(q, self.lo, self.hi)
+        if self.thumb:
+            q[:, 3] = np.minimum(self.side_per_mcp * q[:, 2], self._hi[3])
+        else:
+            share = 1.0 - self._abduction_loss * q[:, 0]
+            a = q[:, 3]
+            q[:, 3] = np.where(a < 0.0, np.maximum(a, self._lo[3] * share),
+                               np.minimum(a, self._hi[3] * share))
+        return q
+
 
 def hand_models(spec):
     """DigitModel of every digit of ``spec``, keyed by digit name."""

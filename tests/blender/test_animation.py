@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from th_helpers import core_of, euler_of, expected_euler, fcurve_values, key_pose, matrices
 
-from tendon_hand import anim, handlers
+from tendon_hand import anim, handlers, posing
 from tendon_hand.core.anatomy import DIGITS, tendons
 from tendon_hand.core.solver import cascade
 
@@ -84,16 +84,26 @@ def test_frame_change_post_sees_the_frame_values_on_the_original(keyed):
         assert value == pytest.approx(fcurve_values(arm, frame)["index"][0], abs=1e-7)
 
 
-def test_each_frame_is_written_once_and_only_when_it_changes(keyed):
+def test_each_frame_is_written_once_and_only_when_it_changes(keyed, monkeypatch):
+    written = []
+
+    def write_euler(*args, **kwargs):
+        written.append(real(*args, **kwargs))
+        return written[-1]
+
+    real = posing.write_euler
+    monkeypatch.setattr(posing, "write_euler", write_euler)
     scene = bpy.context.scene
     scene.frame_set(2)
     writes = handlers.STATE.writes
+    written.clear()
     for k in range(3, 20):
         scene.frame_set(k)
-    assert handlers.STATE.writes == writes + 17
+    assert written.count(True) == 17
+    assert handlers.STATE.writes == writes  # each ahead of the evaluation (no second pass)
     scene.frame_set(19)  # the same frame again: same values, nothing to write
     bpy.context.view_layer.update()
-    assert handlers.STATE.writes == writes + 17
+    assert written.count(True) == 17
 
 
 def test_save_and_reload(keyed, tmp_path):
@@ -146,6 +156,7 @@ def test_a_driven_tendon_is_followed(add_hand):
         bpy.context.scene.frame_set(k)
         assert pytest.approx(k / 40, abs=1e-6) == obj.data.tendon_hand.middle.FDP
         np.testing.assert_allclose(euler_of(obj), expected_euler(obj), atol=1e-6)
+    assert handlers.STATE.sampled == 0  # the F-curves do not tell a driven value
 
 
 def test_edited_keys_are_followed_without_a_frame_change(keyed):
@@ -183,6 +194,60 @@ def test_a_replayed_frame_is_posed_ahead_and_not_written_again(keyed):
                                    atol=1e-6)
 
 
+def test_a_first_playback_is_posed_ahead_from_the_f_curves(keyed):
+    arm = keyed.data
+    scene = bpy.context.scene
+    scene.frame_end = 30  # beyond the last key: the curves hold its value
+    # A curve overshooting the range (Blender clamps the value), a muted one, and a tendon
+    # without a curve: the prediction must say what Blender evaluates for each.
+    fc = anim.find_fcurve(arm, "tendon_hand.index.FDS")
+    for point in fc.keyframe_points:
+        point.handle_left_type = point.handle_right_type = "FREE"
+    fc.keyframe_points[0].handle_right.y = 4.0
+    fc.keyframe_points[-1].handle_left.y = -3.0
+    fc.update()
+    anim.find_fcurve(arm, "tendon_hand.ring.FDP").mute = True
+    anim.remove_fcurve(arm, anim.find_fcurve(arm, "tendon_hand.middle.DOR"))
+    arm.tendon_hand.middle.DOR = 0.4
+    handlers.on_load_post()  # everything forgotten, as after opening the file
+    writes = handlers.STATE.writes
+    seen = []
+    for k in range(1, 31):
+        bpy.context.scene.frame_set(k)
+        seen.append(arm.tendon_hand.index.FDS)
+        np.testing.assert_allclose(euler_of(keyed), expected_euler(keyed), atol=1e-6)
+    assert min(seen) == 0.0 and max(seen) == 1.0  # the overshoot was clamped
+    assert pytest.approx(0.4) == arm.tendon_hand.middle.DOR
+    assert handlers.STATE.predicted == 30
+    assert handlers.STATE.sampled == 30  # read ahead at frame 1, once
+    assert handlers.STATE.writes == writes  # and every prediction was right
+
+
+def test_values_set_past_the_f_curves_stop_the_reading_ahead(keyed):
+    """Another add-on's handler setting a tendon: after two wrong predictions the values
+    are no longer read off the F-curves (each would cost a reading of the frames ahead)."""
+    arm = keyed.data
+    anim.remove_fcurve(arm, anim.find_fcurve(arm, "tendon_hand.pinky.DI"))
+
+    def other_addon(scene, _depsgraph=None):
+        arm.tendon_hand.pinky.DI = scene.frame_current / 50
+
+    handlers.on_load_post()
+    bpy.app.handlers.frame_change_pre.append(other_addon)
+    try:
+        seen = set()
+        for k in range(2, 12):
+            bpy.context.scene.frame_set(k)
+            seen.add(arm.tendon_hand.pinky.DI)  # (the move it makes keeps it reachable)
+            np.testing.assert_allclose(euler_of(keyed), expected_euler(keyed), atol=1e-6)
+        assert len(seen) == 10
+    finally:
+        bpy.app.handlers.frame_change_pre.remove(other_addon)
+    assert handlers.STATE.unsampled == {(keyed.name, arm.name)}
+    # Read ahead at frame 2 (frames 2-24) and at frame 3 (3-24), then never again.
+    assert handlers.STATE.sampled == 23 + 22
+
+
 def test_a_wrong_prediction_is_corrected_in_the_same_frame(keyed):
     play(keyed, range(1, 25))
     # Keys changed behind the depsgraph's back: no update runs before the next frame.
@@ -195,10 +260,12 @@ def test_a_wrong_prediction_is_corrected_in_the_same_frame(keyed):
         bpy.context.scene.frame_set(k)
         assert pytest.approx(0.3, abs=1e-6) == keyed.data.tendon_hand.index.FDP
         np.testing.assert_allclose(euler_of(keyed), expected_euler(keyed), atol=1e-6)
-    assert handlers.STATE.writes == writes + 3
-    # The first wrong prediction dropped the stale ones; only frames read since are left.
+    # Only frame 12 needed a second write: its wrong prediction dropped the stale ones, and
+    # frame 13 read the frames from there to the end off the edited curves.
+    assert handlers.STATE.writes == writes + 1
     assert set(handlers.STATE.seen[(keyed.name, keyed.data.name)]) == {
-        (12, 0.0), (13, 0.0), (24, 0.0)}
+        (k, 0.0) for k in range(12, 25)}
+    assert not handlers.STATE.unsampled
 
 
 def test_predictions_follow_changed_measurements(keyed):
