@@ -4,23 +4,34 @@ Each mode trains from the same initial weights (a) until E falls below a level b
 timing it, and (b) for a fixed budget, reporting the E reached and whether EMAX was.
 Run: ``python bench/bench_training.py [--budget SECONDS]`` (default 60). Adam runs with the
 shipped schedule (``training.ADAM``: rate 0.02 decaying toward 0.0002 over 1.2 M epochs).
+
+``--epoch-cost`` instead prints (records nothing) the cost of one full-batch Adam epoch of the
+10-20-5 FFENN in ``train`` side by side with the same epoch written plainly, and each times the
+epochs the index FFENN takes to EMAX.
 """
 
 import argparse
+import math
+import statistics
 import sys
+import time
 from pathlib import Path
+
+import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from _results import record  # noqa: E402
 
-from tendon_hand.core.network import Network, train  # noqa: E402
+from tendon_hand.core.network import Network, _backprop, train  # noqa: E402
 from tendon_hand.core.patterns import build_patterns  # noqa: E402
 from tendon_hand.core.spec import default_spec  # noqa: E402
 from tendon_hand.core.tendons import hand_models  # noqa: E402
 from tendon_hand.core.training import ADAM, EMAX, HIDDEN  # noqa: E402
 
 LEVEL = 0.5  # an E both modes reach within a minute
+# Epochs the index FFENN (10-20-5, seed 0, training.ADAM) takes to E < EMAX["ffenn"] = 0.002.
+EPOCHS_TO_EMAX = 204_291
 
 
 def run(mode, X, D, hidden, emax, budget):
@@ -30,12 +41,52 @@ def run(mode, X, D, hidden, emax, budget):
     return train(net, X, D, mode=mode, emax=emax, max_seconds=budget, **options)
 
 
+def plain_adam(net, X, D, epochs, lr, b1=0.9, b2=0.999, eps=1e-8):
+    """Full-batch Adam written plainly (``_backprop``, fresh temporaries, one matrix at a time):
+    the baseline for the loop in ``train``, which does the same arithmetic."""
+    V, W = net.V.copy(), net.W.copy()
+    moments = [(np.zeros_like(V), np.zeros_like(V)), (np.zeros_like(W), np.zeros_like(W))]
+    for step in range(1, epochs + 1):
+        _, gV, gW = _backprop(V, W, net.bias, X, D)
+        a = lr * math.sqrt(1.0 - b2**step) / (1.0 - b1**step)
+        for p, g, (m, v) in zip((V, W), (gV, gW), moments, strict=True):
+            m *= b1
+            m += (1.0 - b1) * g
+            v *= b2
+            v += (1.0 - b2) * (g * g)
+            p -= a * m / (np.sqrt(v) + eps)
+
+
+def epoch_cost(X, D, epochs=2000, rounds=5):
+    """Seconds per full-batch Adam epoch: ``plain_adam`` and ``train``, alternately."""
+    net = Network(X.shape[1], HIDDEN["ffenn"], D.shape[1], seed=0)
+    base, cand = [], []
+    for _ in range(rounds):
+        start = time.perf_counter()
+        plain_adam(net, X, D, epochs, ADAM["lr"])
+        base.append((time.perf_counter() - start) / epochs)
+        r = train(net.copy(), X, D, mode="adam", lr=ADAM["lr"], emax=0.0, max_cycles=epochs)
+        cand.append(r.seconds / r.cycles)
+    for name, times in (("plain Adam epoch", base), ("train() Adam epoch", cand)):
+        print(f"{name:18s} median {statistics.median(times) * 1e6:6.1f} us, min "
+              f"{min(times) * 1e6:6.1f} us, x {EPOCHS_TO_EMAX} epochs to EMAX "
+              f"{statistics.median(times) * EPOCHS_TO_EMAX:.1f} s")
+    ratios = [c / b for b, c in zip(base, cand, strict=True)]
+    print(f"train / plain, per round: {' '.join(f'{q:.2f}' for q in ratios)}, median "
+          f"{statistics.median(ratios):.2f}")
+
+
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--budget", type=float, default=60.0)
-    budget = parser.parse_args().budget
+    parser.add_argument("--epoch-cost", action="store_true")
+    args = parser.parse_args()
+    budget = args.budget
     ps = build_patterns(hand_models(default_spec()), "ffenn", "index")
     X, D = ps.X[ps.train], ps.D[ps.train]
+    if args.epoch_cost:
+        epoch_cost(X, D)
+        return
     for hidden in (9, HIDDEN["ffenn"]):
         to_level = {m: run(m, X, D, hidden, LEVEL, budget) for m in ("thesis", "adam")}
         for mode, r in to_level.items():

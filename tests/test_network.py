@@ -264,6 +264,64 @@ def test_fast_thesis_loop_equals_reference_updates(bias):
 # --------------------------------------------------------------------------- training
 
 
+@pytest.mark.parametrize("bias", [False, True])
+def test_full_batch_work_arrays_give_the_reference_backprop_bit_for_bit(bias):
+    X, D = random_data(40, 10, 5, seed=7)
+    work = nw._FullBatch(X, D, 20, bias)
+    for seed in (1, 2):  # a second call reuses the work arrays
+        net = nw.Network(10, 20, 5, bias=bias, seed=seed)
+        gV, gW = np.empty_like(net.V), np.empty_like(net.W)
+        e, rV, rW = nw._backprop(net.V, net.W, bias, X, D)
+        assert work.backprop(net.V, net.W, gV, gW) == e
+        np.testing.assert_array_equal(gV, rV)
+        np.testing.assert_array_equal(gW, rW)
+        assert work.error(net.V, net.W) == e
+
+
+def reference_adam(net, X, D, lr, max_cycles, batch_size=None, lr_final=None, seed=0):
+    """Adam as written plainly (per matrix, fresh temporaries); (V, W, E) after each epoch."""
+    V, W, bias = net.V.copy(), net.W.copy(), net.bias
+    P = X.shape[0]
+    steps = max_cycles * (1 if batch_size is None else -(-P // batch_size))
+    decay = 1.0 if lr_final is None else lr_final / lr
+    mV, vV, mW, vW = (np.zeros_like(V), np.zeros_like(V), np.zeros_like(W), np.zeros_like(W))
+    rng = np.random.default_rng(seed)
+    epochs = []
+    step = 0
+    for _ in range(max_cycles):
+        batches = [slice(None)] if batch_size is None else np.array_split(
+            rng.permutation(P), range(batch_size, P, batch_size))
+        for idx in batches:
+            _, gV, gW = nw._backprop(V, W, bias, X[idx], D[idx])
+            step += 1
+            rate = lr if lr_final is None else lr * decay ** min(step / steps, 1.0)
+            a = rate * np.sqrt(1.0 - 0.999**step) / (1.0 - 0.9**step)
+            for p, g, m, v in ((V, gV, mV, vV), (W, gW, mW, vW)):
+                m *= 0.9
+                m += (1.0 - 0.9) * g
+                v *= 0.999
+                v += (1.0 - 0.999) * (g * g)
+                p -= a * m / (np.sqrt(v) + 1e-8)
+        epochs.append((V.copy(), W.copy(), nw._backprop(V, W, bias, X, D)[0]))
+    return epochs
+
+
+@pytest.mark.parametrize("bias", [False, True])
+@pytest.mark.parametrize("kw", [{}, {"lr_final": 0.001}, {"batch_size": 16}])
+def test_adam_follows_the_plain_reference_bit_for_bit(bias, kw):
+    # train() keeps V and W in one flat array and reuses work arrays; neither may change a bit
+    # of the trajectory (the shipped weights must be reproducible).
+    X, D = random_data(50, 10, 5, seed=8)
+    net = nw.Network(10, 20, 5, bias=bias, seed=3)
+    epochs = reference_adam(net, X, D, 0.02, 40, seed=5, **kw)
+    res = nw.train(net, X, D, mode="adam", lr=0.02, emax=0.0, max_cycles=40, seed=5,
+                   history_points=40, **kw)
+    np.testing.assert_array_equal(res.history[:, 1], [e for _, _, e in epochs])
+    V, W, _ = epochs[res.best_cycle - 1]
+    np.testing.assert_array_equal(net.V, V)
+    np.testing.assert_array_equal(net.W, W)
+
+
 @pytest.mark.parametrize(("mode", "kw"), [("thesis", {}), ("thesis", {"shuffle": True}),
                                           ("adam", {}), ("adam", {"batch_size": 8})])
 def test_training_is_deterministic_for_a_seed(mode, kw):

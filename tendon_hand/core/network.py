@@ -47,6 +47,7 @@ from __future__ import annotations
 import datetime
 import hashlib
 import json
+import math
 import os
 import time
 import zipfile
@@ -362,6 +363,73 @@ def _backprop(V, W, bias, X, D):
     return 0.5 * float(np.vdot(R, R)), -(delta_h.T @ Zb), -(delta_o.T @ Yb)
 
 
+class _FullBatch:
+    """``_backprop`` over one fixed training set, on arrays allocated once per training run.
+
+    Every epoch of full-batch Adam evaluates the same X: [X, 1] is built once, and each step
+    writes into the work arrays below instead of fresh temporaries. The operations and their
+    order are those of ``_forward_batch`` and ``_backprop``, with the same BLAS calls on the
+    same layouts, so E and the gradient are bit-identical to theirs. One difference in form:
+    0.5 (Zb @ V.T) is computed as Zb @ (0.5 V).T (a pass over V, not over the n x n_hidden
+    result), and the same for W. Halving is exact and commutes with every rounding of the
+    products and sums, so the result is bit for bit the same unless one of them is subnormal
+    (below 2**-1022), which normalised inputs and weights of order 1 never come near.
+    """
+
+    def __init__(self, X, D, n_hidden, bias):
+        n, n_out = D.shape
+        self.D = D
+        self.Zb = _augment(X, bias)
+        self.Vh = np.empty((n_hidden, self.Zb.shape[1]))  # 0.5 V
+        self.Wh = np.empty((n_out, n_hidden + bias))  # 0.5 W
+        self.Th = np.empty((n, n_hidden))  # tanh(net_hidden / 2)
+        self.Y = np.empty((n, n_hidden))  # hidden outputs
+        self.Yb = np.ones((n, n_hidden + bias))  # [Y, 1]
+        self.To = np.empty((n, n_out))  # tanh(net_out / 2)
+        self.R = np.empty((n, n_out))  # d - o
+        self.Do = np.empty((n, n_out))  # delta_o
+        self.Dh = np.empty((n, n_hidden))  # delta_h
+        self.Fh = np.empty((n, n_hidden))  # F'(net_hidden)
+
+    def error(self, V, W):
+        """E of the weights (V, W); leaves the forward pass and R in the work arrays."""
+        # Positional out= as in Network._forward_one. Whole contiguous arrays only: a ufunc on
+        # the strided view Yb[:, :n_hidden] runs row by row and costs ~6 times as much.
+        Th, Y, To, R = self.Th, self.Y, self.To, self.R
+        np.multiply(V, 0.5, self.Vh)
+        np.matmul(self.Zb, self.Vh.T, Th)
+        np.tanh(Th, Th)
+        np.add(Th, 1.0, Y)
+        np.multiply(Y, 0.51, Y)
+        self.Yb[:, :Y.shape[1]] = Y
+        np.multiply(W, 0.5, self.Wh)
+        np.matmul(self.Yb, self.Wh.T, To)
+        np.tanh(To, To)
+        np.add(To, 1.0, R)  # o, then d - o
+        np.multiply(R, 0.51, R)
+        np.subtract(self.D, R, R)
+        return 0.5 * float(np.vdot(R, R))
+
+    def backprop(self, V, W, gV, gW):
+        """E of (V, W); writes dE/dV into gV and dE/dW into gW."""
+        e = self.error(V, W)
+        Th, To, Do, Dh, Fh = self.Th, self.To, self.Do, self.Dh, self.Fh
+        np.multiply(To, To, Do)
+        np.subtract(1.0, Do, Do)
+        np.multiply(Do, 0.255, Do)
+        np.multiply(self.R, Do, Do)
+        np.matmul(Do, W[:, :V.shape[0]], Dh)
+        np.multiply(Th, Th, Fh)
+        np.subtract(1.0, Fh, Fh)
+        np.multiply(Fh, 0.255, Fh)
+        np.multiply(Dh, Fh, Dh)
+        np.matmul(Dh.T, self.Zb, gV)
+        np.negative(gV, gV)
+        np.matmul(Do.T, self.Yb, gW)
+        np.negative(gW, gW)
+        return e
+
+
 def gradient(net, X, D):
     """Analytic gradient of E: (dE/dV with V's shape, dE/dW with W's shape)."""
     X, D = _check_data(net, X, D)
@@ -429,7 +497,7 @@ class _Progress:
     def after(self, cycle, e, weights):
         """Record cycle ``cycle``'s E; returns why training stops now, or None."""
         self.history.append(e)
-        if not np.isfinite(e):
+        if not math.isfinite(e):  # e is a Python float: math is cheaper than numpy here
             return "diverged"
         if e < self.best_E:
             self.best_E, self.best_cycle = e, cycle
@@ -539,7 +607,7 @@ def _adam_cycles(net, X, D, lr, emax, max_cycles, deadline, batch_size, rng, his
     weights it starts from, so checking E costs nothing. Mini-batch: ceil(P / batch_size) steps
     per epoch in an order drawn from ``rng``, then one forward pass over the whole set for E.
     """
-    V, W, bias = net.V.copy(), net.W.copy(), net.bias
+    bias = net.bias
     P = X.shape[0]
     b1, b2 = betas
     # Optional exponential decay from lr to lr_final over the planned steps: large steps find
@@ -547,54 +615,73 @@ def _adam_cycles(net, X, D, lr, emax, max_cycles, deadline, batch_size, rng, his
     decay = (lr_final / lr) if lr_final is not None else 1.0
     steps_planned = max(1, max_cycles * (1 if batch_size is None or batch_size >= P
                                          else -(-P // batch_size)))
-    mV, vV, mW, vW = (np.zeros_like(V), np.zeros_like(V), np.zeros_like(W), np.zeros_like(W))
+    # V and W (and their gradients) are views into one flat array each: Adam is elementwise,
+    # so one pass over the flat arrays does both matrices with half the numpy calls.
+    theta = np.concatenate([net.V.ravel(), net.W.ravel()])
+    grad = np.empty_like(theta)
+    V, W = _split(theta, net.V.shape, net.W.shape)
+    gV, gW = _split(grad, net.V.shape, net.W.shape)
+    m, v = np.zeros_like(theta), np.zeros_like(theta)
+    t1, t2 = np.empty_like(theta), np.empty_like(theta)
     step = 0
 
-    def adam_step(gV, gW):
+    def adam_step():
         nonlocal step
         step += 1
-        # Bias-corrected step size; moments updated in place.
+        # Bias-corrected step size; moments updated in place, in the operation order of
+        # m = b1 m + (1 - b1) g, v = b2 v + (1 - b2) g g, theta -= a m / (sqrt(v) + eps).
         rate = lr if lr_final is None else lr * decay ** min(step / steps_planned, 1.0)
-        a = rate * np.sqrt(1.0 - b2**step) / (1.0 - b1**step)
-        for p, g, m, v in ((V, gV, mV, vV), (W, gW, mW, vW)):
-            m *= b1
-            m += (1.0 - b1) * g
-            v *= b2
-            v += (1.0 - b2) * (g * g)
-            p -= a * m / (np.sqrt(v) + eps)
+        a = rate * math.sqrt(1.0 - b2**step) / (1.0 - b1**step)
+        np.multiply(m, b1, m)
+        np.multiply(grad, 1.0 - b1, t1)
+        np.add(m, t1, m)
+        np.multiply(v, b2, v)
+        np.multiply(grad, grad, t1)
+        np.multiply(t1, 1.0 - b2, t1)
+        np.add(v, t1, v)
+        np.multiply(m, a, t1)
+        np.sqrt(v, t2)
+        np.add(t2, eps, t2)
+        np.divide(t1, t2, t1)
+        np.subtract(theta, t1, theta)
 
     full_batch = batch_size is None or batch_size >= P
-    progress = _Progress((V, W), emax, deadline, history)
+    whole = _FullBatch(X, D, V.shape[0], bias)
+    progress = _Progress((theta,), emax, deadline, history)
     e_cycle = np.inf
     stop = "max_cycles"
     cycle = 0
-    e_now, gV, gW = _backprop(V, W, bias, X, D)  # E of the current weights, and its gradient
+    e_now = whole.backprop(V, W, gV, gW)  # E of the current weights, and its gradient
     while True:
         # e_now is E over the whole set for the weights after `cycle` epochs.
         e_cycle = e_now
         if cycle > 0:
-            reason = progress.after(cycle, e_cycle, (V, W))
+            reason = progress.after(cycle, e_cycle, (theta,))
             if reason:
                 stop = reason
                 break
         if cycle >= max_cycles:
             break
         if full_batch:
-            adam_step(gV, gW)
+            adam_step()
         else:
             order = rng.permutation(P)
             for start in range(0, P, batch_size):
                 idx = order[start:start + batch_size]
-                _, gV, gW = _backprop(V, W, bias, X[idx], D[idx])
-                adam_step(gV, gW)
+                _, bV, bW = _backprop(V, W, bias, X[idx], D[idx])
+                np.copyto(gV, bV)  # adam_step reads the gradient from grad
+                np.copyto(gW, bW)
+                adam_step()
         cycle += 1
-        if full_batch:
-            e_now, gV, gW = _backprop(V, W, bias, X, D)
-        else:
-            R = D - _forward_batch(V, W, bias, X)[2]
-            e_now = 0.5 * float(np.vdot(R, R))
-    best_V, best_W = progress.best
+        e_now = whole.backprop(V, W, gV, gW) if full_batch else whole.error(V, W)
+    best_V, best_W = _split(progress.best[0], V.shape, W.shape)
     return cycle, e_cycle, progress.best_E, progress.best_cycle, best_V, best_W, stop
+
+
+def _split(flat, v_shape, w_shape):
+    """Views of a flat array as a V-shaped and a W-shaped matrix, in that order."""
+    n = v_shape[0] * v_shape[1]
+    return flat[:n].reshape(v_shape), flat[n:].reshape(w_shape)
 
 
 # --------------------------------------------------------------------------- train
