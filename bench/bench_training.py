@@ -31,7 +31,7 @@ from tendon_hand.core.training import ADAM, EMAX, HIDDEN  # noqa: E402
 
 LEVEL = 0.5  # an E both modes reach within a minute
 # Epochs the index FFENN (10-20-5, seed 0, training.ADAM) takes to E < EMAX["ffenn"] = 0.002.
-EPOCHS_TO_EMAX = 204_291
+EPOCHS_TO_EMAX = 227_782
 
 
 def run(mode, X, D, hidden, emax, budget):

@@ -31,6 +31,11 @@ def test_no_duplicates_and_disjoint_split(pattern_sets):
         assert len(np.unique(np.round(ps.X, 9), axis=0)) == len(ps.X)
         assert not np.any(ps.train & ps.heldout)
         assert set(np.unique(ps.case[ps.train])) == set(np.unique(ps.case))  # stratified
+        for number in np.unique(ps.case):  # and along each path: no long untrained stretch
+            rows = ps.train[ps.case == number]
+            gap = len(rows) / rows.sum()  # patterns per training pattern
+            runs = np.diff(np.flatnonzero(np.concatenate([[True], rows, [True]])))
+            assert runs.max() <= 2 * np.ceil(gap), (ps.net, ps.digit, number)
         assert ps.X.min() >= 0 and ps.X.max() <= 1 and ps.D.min() >= 0 and ps.D.max() <= 1
 
 

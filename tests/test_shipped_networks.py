@@ -44,16 +44,14 @@ def per_network(net_name):
 @pytest.mark.parametrize("net_name", NETWORKS)
 def test_heldout_accuracy_meets_the_goal(net_name):
     """Held-out patterns (never trained on), summed over the digits: at least 99 % within +-1 %
-    (the thesis: 64 % of its FFENN test set) and all within +-3 %, except the thumb's flexion
-    network's four case-31 patterns (docs/networks.md): a count tied to these weights, to be
-    revisited when they are retrained."""
+    (the thesis: 64 % of its FFENN test set) and all within +-3 %."""
     n = within_1 = within_3 = 0
     for _, ps, net, _ in per_network(net_name):
         X, D = ps.X[ps.heldout], ps.D[ps.heldout]
         counts = within_band_counts(net, X, D, bands=(0.01, 0.03))
         n, within_1, within_3 = n + len(X), within_1 + counts[0.01], within_3 + counts[0.03]
     assert within_1 >= 0.99 * n
-    assert within_3 == n - (4 if net_name == "thumb_ffenn" else 0)
+    assert within_3 == n
 
 
 @pytest.mark.parametrize("net_name", NETWORKS)

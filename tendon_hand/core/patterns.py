@@ -9,7 +9,10 @@ end posture (flexors first). Current postures are sampled along the way; each pa
 
 Tendons of a later move in the case carry their whole planned change; the moving tendon the rest
 of its own. Duplicate patterns are removed. Which patterns train is a seeded draw, stratified by
-case so every case is represented; the rest form the held-out set.
+case and along each case's path: a case's patterns (in path order) are cut into as many equal
+stretches as it gives training patterns, and one is drawn from each, so no stretch of a path is
+left out of training (a draw per case left a thumb case's first four samples out, and the
+network answered them as for another case; docs/networks.md). The rest form the held-out set.
 
 Networks and their tendons (``NETS``):
 
@@ -132,7 +135,8 @@ def build_patterns(models, net, digit, seed=0):
     train = np.zeros(len(X), dtype=bool)
     share = spec.train_size / len(X)
     for number in np.unique(C):
-        rows = np.flatnonzero(number == C)
-        take = max(1, round(share * len(rows)))
-        train[rng.choice(rows, size=min(take, len(rows)), replace=False)] = True
+        rows = np.flatnonzero(number == C)  # in path order
+        take = min(len(rows), max(1, round(share * len(rows))))
+        edges = np.floor(np.linspace(0, len(rows), take + 1)).astype(int)
+        train[rows[rng.integers(edges[:-1], edges[1:])]] = True
     return PatternSet(net, digit, X, D, C, train)
