@@ -1,9 +1,11 @@
 """Training the index FFENN on the solver's patterns: thesis mode against Adam, in one run.
 
 Each mode trains from the same initial weights (a) until E falls below a level both reach,
-timing it, and (b) for a fixed budget, reporting the E reached and whether EMAX was.
-Run: ``python bench/bench_training.py [--budget SECONDS]`` (default 60). Adam runs with the
-shipped schedule (``training.ADAM``: rate 0.02 decaying toward 0.0002 over 1.2 M epochs).
+timing it, and (b) for a fixed budget, reporting the E reached and whether EMAX was; for the
+shipped 10-20-5 net, (c) Adam against Levenberg-Marquardt to EMAX.
+Run: ``python bench/bench_training.py [--budget SECONDS] [--emax-only]`` (default 60 s;
+``--emax-only``: only (c)). Adam runs with the shipped schedule (``training.ADAM``: rate 0.02
+decaying toward 0.0002 over 1.2 M epochs).
 
 ``--epoch-cost`` instead prints (records nothing) the cost of one full-batch Adam epoch of the
 10-20-5 FFENN in ``train`` side by side with the same epoch written plainly, and each times the
@@ -27,7 +29,7 @@ from tendon_hand.core.network import Network, _backprop, train  # noqa: E402
 from tendon_hand.core.patterns import build_patterns  # noqa: E402
 from tendon_hand.core.spec import default_spec  # noqa: E402
 from tendon_hand.core.tendons import hand_models  # noqa: E402
-from tendon_hand.core.training import ADAM, EMAX, HIDDEN  # noqa: E402
+from tendon_hand.core.training import ADAM, EMAX, HIDDEN, LM_MAX_CYCLES  # noqa: E402
 
 LEVEL = 0.5  # an E both modes reach within a minute
 # Epochs the index FFENN (10-20-5, seed 0, training.ADAM) takes to E < EMAX["ffenn"] = 0.002.
@@ -37,7 +39,8 @@ EPOCHS_TO_EMAX = 227_782
 def run(mode, X, D, hidden, emax, budget):
     """Train from seed 0 with the shipped settings of ``mode`` (Adam: its decaying rate)."""
     net = Network(X.shape[1], hidden, D.shape[1], seed=0)
-    options = dict(ADAM) if mode == "adam" else {"max_cycles": 10**7}
+    options = {"adam": dict(ADAM), "lm": {"max_cycles": LM_MAX_CYCLES}}.get(
+        mode, {"max_cycles": 10**7})
     return train(net, X, D, mode=mode, emax=emax, max_seconds=budget, **options)
 
 
@@ -80,12 +83,16 @@ def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--budget", type=float, default=60.0)
     parser.add_argument("--epoch-cost", action="store_true")
+    parser.add_argument("--emax-only", action="store_true")
     args = parser.parse_args()
     budget = args.budget
     ps = build_patterns(hand_models(default_spec()), "ffenn", "index")
     X, D = ps.X[ps.train], ps.D[ps.train]
     if args.epoch_cost:
         epoch_cost(X, D)
+        return
+    if args.emax_only:
+        to_emax(X, D, budget)
         return
     for hidden in (9, HIDDEN["ffenn"]):
         to_level = {m: run(m, X, D, hidden, LEVEL, budget) for m in ("thesis", "adam")}
@@ -102,6 +109,21 @@ def main():
             print(f"10-{hidden}-5 {mode}, {budget:.0f} s budget: {r.cycles} cycles, "
                   f"{r.seconds:.1f} s, best E {r.best_E:.4f}, EMAX {EMAX['ffenn']} "
                   f"{'reached' if r.reached_emax else 'not reached'}")
+    to_emax(X, D, budget)
+
+
+def to_emax(X, D, budget):
+    """Adam and Levenberg-Marquardt, the shipped 10-20-5 net, to the thesis's EMAX."""
+    hidden, emax = HIDDEN["ffenn"], EMAX["ffenn"]
+    runs = {m: run(m, X, D, hidden, emax, budget) for m in ("adam", "lm")}
+    for mode, r in runs.items():
+        print(f"10-{hidden}-5 {mode} to EMAX {emax}: {r.cycles} cycles, {r.seconds:.1f} s, "
+              f"best E {r.best_E:.5f}, {'reached' if r.reached_emax else 'not reached'}")
+    if all(r.reached_emax for r in runs.values()):
+        record(f"training.ffenn_10-{hidden}-5_to_emax",
+               f"seconds to the thesis's EMAX {emax} on the index FFENN's {len(X)} training "
+               f"patterns: adam ({runs['adam'].cycles} epochs) vs Levenberg-Marquardt "
+               f"({runs['lm'].cycles} cycles)", runs["adam"].seconds, runs["lm"].seconds)
 
 
 if __name__ == "__main__":

@@ -203,7 +203,7 @@ def build_parser():
         p.add_argument("--weights-dir", help="weights folder (default: the shipped one)")
         p.add_argument("--patterns-dir", help="patterns folder (default: the shipped one)")
         if name == "train":
-            p.add_argument("--mode", choices=("thesis", "adam"), default="adam",
+            p.add_argument("--mode", choices=("thesis", "adam", "lm"), default="adam",
                            help="training algorithm (default: adam; docs/networks.md)")
             p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
             p.add_argument("--max-seconds", type=_positive, default=None,

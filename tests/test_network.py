@@ -165,6 +165,28 @@ def test_gradient_matches_central_finite_differences(bias):
         assert rel < 1e-6
 
 
+@pytest.mark.parametrize("bias", [False, True])
+def test_jacobian_matches_central_finite_differences(bias):
+    # Levenberg-Marquardt's dO/d(V, W), against the outputs' finite differences.
+    rng = np.random.default_rng(13)
+    V = rng.uniform(-1.5, 1.5, (4, 3 + bias))
+    W = rng.uniform(-1.5, 1.5, (2, 4 + bias))
+    X, _ = random_data(6, 3, 2, seed=14)
+    Zb = nw._augment(X, bias)
+    out, J = nw._jacobian(V, W, bias, Zb)
+    np.testing.assert_allclose(out, nw.Network.from_weights(V, W, bias=bias).forward(X))
+    theta, h = np.concatenate([V.ravel(), W.ravel()]), 1e-6
+    for i in range(theta.size):
+        outs = []
+        for sign in (1, -1):
+            t = theta.copy()
+            t[i] += sign * h
+            net = nw.Network.from_weights(t[:V.size].reshape(V.shape),
+                                          t[V.size:].reshape(W.shape), bias=bias)
+            outs.append(net.forward(X).ravel())
+        np.testing.assert_allclose(J[:, i], (outs[0] - outs[1]) / (2 * h), atol=1e-8)
+
+
 # --------------------------------------------------------------------------- thesis mode
 
 
@@ -323,7 +345,8 @@ def test_adam_follows_the_plain_reference_bit_for_bit(bias, kw):
 
 
 @pytest.mark.parametrize(("mode", "kw"), [("thesis", {}), ("thesis", {"shuffle": True}),
-                                          ("adam", {}), ("adam", {"batch_size": 8})])
+                                          ("adam", {}), ("adam", {"batch_size": 8}),
+                                          ("lm", {})])
 def test_training_is_deterministic_for_a_seed(mode, kw):
     X, D = random_data(30, 4, 2, seed=1)
 
@@ -344,7 +367,7 @@ YX_X = np.linspace(0.2, 0.8, 7)[:, None]
 YX_EMAX = 0.002
 
 
-@pytest.mark.parametrize("mode", ["thesis", "adam"])
+@pytest.mark.parametrize("mode", ["thesis", "adam", "lm"])
 @pytest.mark.parametrize("bias", [False, True])
 def test_training_learns_identity_to_emax(mode, bias):
     net = nw.Network(1, 3, 1, bias=bias, seed=0)
@@ -353,8 +376,8 @@ def test_training_learns_identity_to_emax(mode, bias):
     assert res.reached_emax and res.stop == "emax"
     assert res.best_E < YX_EMAX < e0
     assert res.eval_E == pytest.approx(nw.cumulative_error(net, YX_X, YX_X))
-    # Adam's E is measured with fixed weights, so it is the returned net's E.
-    if mode == "adam":
+    # Adam's and LM's E are measured with fixed weights, so it is the returned net's E.
+    if mode in ("adam", "lm"):
         assert res.eval_E < YX_EMAX
     assert res.history.shape[1] == 2 and res.history[-1, 0] == res.cycles
     assert res.history[-1, 1] == res.final_E and res.seconds > 0
@@ -367,6 +390,17 @@ def test_train_keeps_the_best_weights_and_downsamples_history():
     assert res.stop == "max_cycles" and not res.reached_emax and res.cycles == 300
     assert len(res.history) <= 50 and res.history[0, 0] == 1 and res.history[-1, 0] == 300
     assert res.best_E <= res.history[:, 1].min()
+    assert res.eval_E == pytest.approx(res.best_E, rel=1e-12)
+
+
+def test_levenberg_marquardt_keeps_the_best_weights_and_stops_when_stalled():
+    # More patterns than a 4-2-2 net can fit: E settles above 0, mu grows until it stalls.
+    X, D = random_data(40, 4, 2, seed=5)
+    net = nw.Network(4, 2, 2, seed=6)
+    e0 = nw.cumulative_error(net, X, D)
+    res = nw.train(net, X, D, mode="lm", emax=0.0, max_cycles=2000)
+    assert res.stop in ("stalled", "max_cycles") and not res.reached_emax
+    assert res.best_E < e0 and np.all(np.diff(res.history[:, 1]) <= 0)  # E never rises
     assert res.eval_E == pytest.approx(res.best_E, rel=1e-12)
 
 

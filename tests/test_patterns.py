@@ -108,3 +108,19 @@ def test_shipped_networks_drive_a_finger_to_a_fist():
     start, goal = np.zeros(4), posture_angles(model, "CLOSE")
     path, reached = drive(ahnn, model, start, goal)
     assert reached and np.max(np.abs(path[-1] - goal)) <= 0.5
+
+
+def test_cli_trains_a_network_with_levenberg_marquardt(tmp_path):
+    from tendon_hand.cli import main
+    from tendon_hand.core.network import load_weights
+    from tendon_hand.core.training import ADAM_EMAX
+
+    weights, patterns = tmp_path / "weights", tmp_path / "patterns"
+    weights.mkdir()
+    patterns.mkdir()
+    assert main(["train", "--mode", "lm", "--digit", "ring", "--kind", "abd",
+                 "--weights-dir", str(weights), "--patterns-dir", str(patterns)]) == 0
+    net, meta = load_weights(weights / "ring_abd.npz")
+    assert meta["training_mode"] == "lm" and meta["reached_emax"]
+    assert meta["best_E"] < ADAM_EMAX["faann"] and net.shape == (4, 5, 2)
+    assert [f.name for f in patterns.iterdir()] == ["ring_abd.npz"]

@@ -33,6 +33,10 @@ Training modes
           "best weights" use that E.
 "adam"    full-batch (or mini-batch) Adam on the same E, same net; E is evaluated over the
           whole training set with fixed weights, after every epoch.
+"lm"      Levenberg-Marquardt on the same E, same net (E is a sum of squares: damped
+          Gauss-Newton steps on the Jacobian of the outputs); one cycle is one Jacobian. For
+          nets of a few hundred weights it reaches EMAX in about a hundred cycles, seconds
+          where Adam needs minutes (docs/networks.md).
 
 Bias default: ``DEFAULT_BIAS = True``, measured: on the synthetic stand-in for the FFENN data
 (756 patterns, ``python bench/bench_network.py --study``), 10-9-5, 60 s of training, seed 1,
@@ -684,6 +688,70 @@ def _split(flat, v_shape, w_shape):
     return flat[:n].reshape(v_shape), flat[n:].reshape(w_shape)
 
 
+def _jacobian(V, W, bias, Zb):
+    """Outputs o (n, n_out) and do/d(V, W): J (n * n_out, V.size + W.size), rows (pattern,
+    output) in C order, columns V then W flattened."""
+    n_hidden = V.shape[0]
+    Th = np.tanh(0.5 * (Zb @ V.T))
+    Yb = _augment(0.51 * (1.0 + Th), bias)
+    To = np.tanh(0.5 * (Yb @ W.T))
+    Fo = 0.255 * (1.0 - To * To)  # F'(net_out)
+    Fh = 0.255 * (1.0 - Th * Th)  # F'(net_hidden)
+    n, n_out = To.shape
+    J = np.zeros((n, n_out, V.size + W.size))
+    for k in range(n_out):
+        # d o_k / d V_ji = F'(net_o_k) W_kj F'(net_h_j) z_i; d o_k / d W_kj = F'(net_o_k) yb_j
+        G = (Fo[:, k:k + 1] * W[k, :n_hidden]) * Fh
+        J[:, k, :V.size] = (G[:, :, None] * Zb[:, None, :]).reshape(n, -1)
+        J[:, k, V.size + k * W.shape[1]:V.size + (k + 1) * W.shape[1]] = Fo[:, k:k + 1] * Yb
+    return 0.51 * (1.0 + To), J.reshape(n * n_out, -1)
+
+
+def _lm_cycles(net, X, D, emax, max_cycles, deadline, history, mu=1e-2):
+    """Levenberg-Marquardt on E; one cycle = one Jacobian and the damped Gauss-Newton step it
+    leads to. Returns the same tuple as ``_thesis_cycles``.
+
+    A step solves (J'J + mu I) d = J' r (r = d - o); it is taken if it lowers E, and mu then
+    shrinks (toward Gauss-Newton); otherwise mu grows (toward a short gradient step) and the
+    step is solved again. With a few hundred weights J'J is small, so each cycle costs a few
+    milliseconds and E falls in a hundred or so cycles where Adam needs 10**5 epochs.
+    """
+    bias = net.bias
+    V, W = net.V.copy(), net.W.copy()
+    Zb = _augment(X, bias)
+    progress = _Progress((V, W), emax, deadline, history)
+    eye = np.eye(V.size + W.size)
+    out, J = _jacobian(V, W, bias, Zb)
+    R = (D - out).ravel()
+    e = 0.5 * float(R @ R)
+    stop, cycle = "max_cycles", 0
+    while cycle < max_cycles:
+        A, g = J.T @ J, J.T @ R
+        while True:
+            step = np.linalg.solve(A + mu * eye, g)
+            V2 = V + step[:V.size].reshape(V.shape)
+            W2 = W + step[V.size:].reshape(W.shape)
+            out, J2 = _jacobian(V2, W2, bias, Zb)
+            R2 = (D - out).ravel()
+            e2 = 0.5 * float(R2 @ R2)
+            if e2 < e or mu > 1e10:  # past 1e10 the step is ~0: the error cannot fall further
+                break
+            mu *= 4.0
+        cycle += 1
+        if e2 < e:
+            V, W, J, R, e = V2, W2, J2, R2, e2
+            mu = max(mu / 3.0, 1e-12)
+        reason = progress.after(cycle, e, (V, W))
+        if reason:
+            stop = reason
+            break
+        if mu > 1e10:
+            stop = "stalled"
+            break
+    best_V, best_W = progress.best
+    return cycle, e, progress.best_E, progress.best_cycle, best_V, best_W, stop
+
+
 # --------------------------------------------------------------------------- train
 
 
@@ -695,7 +763,7 @@ class TrainResult:
     as the mode measures E (see the module docstring); ``eval_E`` is E recomputed over the
     training set with the kept weights. ``history`` (m, 2) holds (cycle, E) rows, downsampled
     to at most ``history_points`` rows (always including the first and the last cycle).
-    ``stop`` is "emax", "max_cycles", "max_seconds" or "diverged".
+    ``stop`` is "emax", "max_cycles", "max_seconds", "diverged" or (lm) "stalled".
     """
 
     mode: str
@@ -753,8 +821,10 @@ def train(net, X, D, *, mode="thesis", emax=0.002, max_cycles=100_000, max_secon
             raise ValueError(f"batch_size must be >= 1, got {batch_size}")
         out = _adam_cycles(net, X, D, lr, emax, max_cycles, deadline, batch_size, rng, history,
                            lr_final=lr_final)
+    elif mode == "lm":
+        out = _lm_cycles(net, X, D, emax, max_cycles, deadline, history)
     else:
-        raise ValueError(f"mode must be 'thesis' or 'adam', got {mode!r}")
+        raise ValueError(f"mode must be 'thesis', 'adam' or 'lm', got {mode!r}")
     cycles, final_E, best_E, best_cycle, V, W, stop = out
     seconds = time.perf_counter() - start
     if cycles and best_cycle:

@@ -28,12 +28,13 @@ PATTERNS_DIR = Path(__file__).resolve().parent.parent / "data" / "patterns"
 HIDDEN = {"ffenn": 20, "faann": FAANN_SHAPE[1], "thumb_ffenn": 20, "thumb_faann": 5}
 # The thesis's stopping errors; thesis mode stops there.
 EMAX = {"ffenn": 0.002, "faann": 0.001, "thumb_ffenn": 0.002, "thumb_faann": 0.001}
-# Adam (the shipped weights) trains to half of them: at the thesis's EMAX 0.6-1.7 % of the
-# held-out patterns stay outside +-1 %, at half under 1 % (docs/networks.md).
+# Adam (the shipped weights) and Levenberg-Marquardt train to half of them: at the thesis's
+# EMAX 0.6-1.7 % of the held-out patterns stay outside +-1 %, at half under 1 % (docs/networks.md).
 ADAM_EMAX = {net: e / 2 for net, e in EMAX.items()}
 # Adam settings of the shipped weights (mode "adam"); thesis mode uses the thesis's rate 0.1.
 ADAM = {"lr": 0.02, "lr_final": 0.0002, "max_cycles": 1_200_000}
 THESIS_MAX_CYCLES = 200_000
+LM_MAX_CYCLES = 5_000  # Levenberg-Marquardt reaches ADAM_EMAX in 100-300 (docs/networks.md)
 FINGERTIP_MM = 1.0  # closed-loop success: the fingertip within this of the goal's
 
 
@@ -71,8 +72,9 @@ def train_digit_net(models, digit, kind, *, mode="adam", seed=0, hidden=None,
     k = len(NETS[net_name].tendons)
     net = Network(2 * k, hidden or HIDDEN[net_name], k, seed=seed)
     X, D = ps.X[ps.train], ps.D[ps.train]
-    options = ADAM if mode == "adam" else {"max_cycles": THESIS_MAX_CYCLES}
-    emax = (ADAM_EMAX if mode == "adam" else EMAX)[net_name]
+    options = {"adam": ADAM, "lm": {"max_cycles": LM_MAX_CYCLES}}.get(
+        mode, {"max_cycles": THESIS_MAX_CYCLES})
+    emax = (EMAX if mode == "thesis" else ADAM_EMAX)[net_name]
     result = train(net, X, D, mode=mode, emax=emax, max_seconds=max_seconds, seed=seed,
                    **options)
     meta = {"seed": seed, "data_hash": data_hash(X, D), "digit": digit, "network": net_name,
