@@ -84,7 +84,7 @@ def _cmd_train(args):
     for digit in digits:
         for kind in kinds:
             train_digit_net(models, digit, kind, mode=args.mode, seed=args.seed,
-                            max_seconds=args.max_seconds, **_dirs(args))
+                            hidden=args.hidden, max_seconds=args.max_seconds, **_dirs(args))
     return 0
 
 
@@ -206,6 +206,10 @@ def build_parser():
             p.add_argument("--mode", choices=("thesis", "adam", "lm"), default="adam",
                            help="training algorithm (default: adam; docs/networks.md)")
             p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+            p.add_argument("--hidden", type=_count, default=None,
+                           help="hidden units of the networks trained (default: 20 flexion, "
+                                "5 abduction; the thesis's flexion networks had 9, which do "
+                                "not fit these patterns: docs/networks.md)")
             p.add_argument("--max-seconds", type=_positive, default=None,
                            help="time limit per network (default: until its target E, "
                                 "docs/networks.md)")

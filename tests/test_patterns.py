@@ -124,3 +124,17 @@ def test_cli_trains_a_network_with_levenberg_marquardt(tmp_path):
     assert meta["training_mode"] == "lm" and meta["reached_emax"]
     assert meta["best_E"] < ADAM_EMAX["faann"] and net.shape == (4, 5, 2)
     assert [f.name for f in patterns.iterdir()] == ["ring_abd.npz"]
+
+
+def test_cli_trains_the_thesis_architecture_on_request(tmp_path, capsys):
+    from tendon_hand.cli import main
+    from tendon_hand.core.network import load_weights
+
+    assert main(["train", "--hidden", "9", "--digit", "index", "--kind", "flex",
+                 "--max-seconds", "0.5", "--weights-dir", str(tmp_path / "w"),
+                 "--patterns-dir", str(tmp_path / "p")]) == 0
+    net, _ = load_weights(tmp_path / "w" / "index_flex.npz")
+    assert net.shape == (10, 9, 5)
+    with pytest.raises(SystemExit):
+        main(["train", "--hidden", "0"])
+    assert "--hidden: must be at least 1, got 0" in capsys.readouterr().err
