@@ -58,7 +58,7 @@ from . import posing, rigdata
 logger = logging.getLogger(__name__)
 
 _SEEN_SIZE = 4096  # frames remembered per hand for the pre handler's predictions
-_AHEAD = 240  # frames whose values one prediction miss reads off the F-curves
+_AHEAD = 240  # frames (that one and the next) read off the F-curves when one is not seen
 _EDITED_TYPES = (bpy.types.Armature, bpy.types.Object, bpy.types.Action, bpy.types.Scene,
                  bpy.types.Collection)
 
@@ -78,7 +78,8 @@ class HandlerState:
     # object name_full -> (values key, RigModel) the pre handler posed it with this frame
     ahead: dict = field(default_factory=dict)
     misses: dict = field(default_factory=dict)  # hand -> wrong predictions in a row
-    # hands whose F-curves do not tell their values: not read ahead until an Action changes
+    # hands whose F-curves may not tell their values (NLA, drivers ...) or told them wrong
+    # twice in a row: not read ahead until an Action changes
     unsampled: set = field(default_factory=set)
 
     def reset(self):
@@ -147,7 +148,12 @@ def _read_ahead(scene, arm, rig, hand, frame):
     Also reads the next frames of the scene's (preview) range not seen yet, up to _AHEAD,
     and solves their poses at once, so a first playback is predicted like a replay.
     """
-    if hand in STATE.unsampled:
+    if hand in STATE.unsampled or bpy.app.is_job_running("RENDER"):
+        # (a render job's thread must not read curves the interface may be editing)
+        return None
+    curves = rigdata.readable_curves(arm, scene)
+    if curves is None:
+        STATE.unsampled.add(hand)
         return None
     seen = STATE.seen.setdefault(hand, {})
     if len(seen) + _AHEAD > _SEEN_SIZE:
@@ -160,9 +166,7 @@ def _read_ahead(scene, arm, rig, hand, frame):
     if start <= frame[0] <= end:
         frames += [(f, 0.0) for f in range(frame[0] + 1, min(frame[0] + _AHEAD, end + 1))
                    if (f, 0.0) not in seen]
-    keys = rigdata.curve_keys(arm, rig, [f + sub for f, sub in frames])
-    if keys is None:
-        return None
+    keys = rigdata.curve_keys(arm, rig, curves, [f + sub for f, sub in frames])
     rig.solve_ahead(keys)
     seen.update(zip(frames, keys, strict=True))
     STATE.sampled += len(frames)
@@ -208,10 +212,11 @@ def _frame(scene):
 
 
 @persistent
-def on_frame_change_pre(scene, depsgraph=None):
-    if STATE.hands:
-        view_layer = depsgraph.view_layer if depsgraph is not None else bpy.context.view_layer
-        _guarded(_pose_ahead, view_layer, scene, _frame(scene))
+def on_frame_change_pre(scene, *_args):
+    # Blender passes no depsgraph here: the hands predicted are those of the context's view
+    # layer, when that is the scene changing frame (the post handler poses the others).
+    if STATE.hands and scene == bpy.context.scene and bpy.context.view_layer is not None:
+        _guarded(_pose_ahead, bpy.context.view_layer, scene, _frame(scene))
 
 
 @persistent
@@ -227,6 +232,7 @@ def on_depsgraph_update_post(_scene, depsgraph):
     edited = [u.id for u in depsgraph.updates if isinstance(u.id, _EDITED_TYPES)]
     if STATE.unsampled and any(isinstance(id_, bpy.types.Action) for id_ in edited):
         STATE.unsampled.clear()  # curves edited: they may tell the values now
+        STATE.misses.clear()
     if edited:
         _guarded(_pose_evaluated, depsgraph)
 

@@ -32,6 +32,7 @@ from .core.tendons import hand_models
 MOVE_LOG_SIZE = 50  # entries kept in an armature's move log
 _MEMO_SIZE = 1024  # poses remembered per rig (values key -> Euler angles), ~1.5 MB
 _MODELS_SIZE = 64  # rigs whose models are kept
+_BATCH_MIN = 16  # poses solved as arrays from this many on (one alone: 40 us, 16: 0.5 ms)
 
 # Blender 5.0 stores properties registered with bpy.props apart from the ``arm["..."]`` ID
 # properties; 4.x keeps both in one group, and reading ``arm.tendon_hand`` creates it.
@@ -99,7 +100,9 @@ class RigModel:
         """Put the poses of ``keys`` into the memo, solved all at once (the same values
         :meth:`euler` gives; ``DigitModel.pose_many``)."""
         new = [k for k in dict.fromkeys(keys) if k not in self.memo][:_MEMO_SIZE]
-        if not new:
+        if len(new) < _BATCH_MIN:  # numpy's per-call cost outweighs the loop it saves
+            for k in new:
+                self.euler(k)
             return
         if len(self.memo) + len(new) > _MEMO_SIZE:
             self.memo.clear()
@@ -254,20 +257,29 @@ def rig_model(arm, info=None):
 
 
 # -- tendon values -------------------------------------------------------------------------
-def curve_keys(arm, rig, times):
-    """Values keys of ``arm`` at scene times ``times``, read off its action's F-curves.
+def readable_curves(arm, scene):
+    """``{data_path: F-curve}`` of ``arm``'s action, or None where its F-curves may not be all
+    that sets the tendon values: NLA tracks, drivers on the tendons, an action blended or
+    weakened, time remapped by the scene (``frame_map_old/new``).
 
-    None when the action may not be all that sets the values: NLA tracks, drivers on the
-    tendons, an action blended or weakened. A tendon without an F-curve (or muted) keeps its
-    stored value. What Blender evaluates may still differ (another add-on's handler, say):
-    the handlers check every prediction against the evaluated values.
+    What Blender evaluates may still differ (another add-on's handler, say): the handlers
+    check every prediction against the evaluated values.
     """
     ad = arm.animation_data
     if (ad is None or ad.action is None or len(ad.nla_tracks) or ad.use_tweak_mode
             or ad.action_influence != 1.0 or ad.action_blend_type != "REPLACE"
+            or scene.render.frame_map_old != scene.render.frame_map_new
             or any(d.data_path.startswith("tendon_hand.") for d in ad.drivers)):
         return None
-    curves = {fc.data_path: fc for fc in anim.fcurves(arm) if fc.array_index == 0}
+    return {fc.data_path: fc for fc in anim.fcurves(arm) if fc.array_index == 0}
+
+
+def curve_keys(arm, rig, curves, times):
+    """Values keys of ``arm`` at scene times ``times`` from ``curves`` (readable_curves).
+
+    A tendon whose F-curve is missing, muted (or its group), or empty (no keys, no
+    modifiers: the animation system skips it) keeps its stored value.
+    """
     data = arm.tendon_hand
     columns, spans = [], []
     for digit in DIGITS:
@@ -276,7 +288,8 @@ def curve_keys(arm, rig, times):
         for k in rig.inputs[digit]:
             name = tendons(digit)[k]
             fc = curves.get(f"tendon_hand.{digit}.{name}")
-            if fc is None or fc.mute or (fc.group is not None and fc.group.mute):
+            if (fc is None or fc.mute or (fc.group is not None and fc.group.mute)
+                    or not (len(fc.keyframe_points) or len(fc.modifiers))):
                 columns.append([getattr(group, name)] * len(times))
             else:
                 columns.append(list(map(fc.evaluate, times)))
@@ -308,4 +321,4 @@ def log_move(arm, move):
 
 __all__ = ["MOVE_LOG_SIZE", "RigError", "RigModel", "adopt_raw", "curve_keys", "forget_poses",
            "hand_objects", "is_tendon_rig", "log_move", "objects_using", "read_all",
-           "read_values", "reset", "rig_info", "rig_model", "rig_object"]
+           "read_values", "readable_curves", "reset", "rig_info", "rig_model", "rig_object"]

@@ -393,15 +393,16 @@ def test_train_keeps_the_best_weights_and_downsamples_history():
     assert res.eval_E == pytest.approx(res.best_E, rel=1e-12)
 
 
-def test_levenberg_marquardt_keeps_the_best_weights_and_stops_when_stalled():
-    # More patterns than a 4-2-2 net can fit: E settles above 0, mu grows until it stalls.
-    X, D = random_data(40, 4, 2, seed=5)
-    net = nw.Network(4, 2, 2, seed=6)
+def test_levenberg_marquardt_stops_when_no_step_lowers_the_error():
+    # Ten random patterns, one hidden unit: E settles at a minimum above 0, where no step
+    # lowers it however much it is damped.
+    X, D = random_data(10, 4, 2, seed=5)
+    net = nw.Network(4, 1, 2, seed=6)
     e0 = nw.cumulative_error(net, X, D)
-    res = nw.train(net, X, D, mode="lm", emax=0.0, max_cycles=2000)
-    assert res.stop in ("stalled", "max_cycles") and not res.reached_emax
-    assert res.best_E < e0 and np.all(np.diff(res.history[:, 1]) <= 0)  # E never rises
-    assert res.eval_E == pytest.approx(res.best_E, rel=1e-12)
+    res = nw.train(net, X, D, mode="lm", emax=0.0, max_cycles=20_000)
+    assert res.stop == "stalled" and not res.reached_emax and res.cycles < 20_000
+    assert res.best_E < 0.5 * e0 and res.final_E == res.best_E
+    assert res.eval_E == pytest.approx(res.best_E, rel=1e-12)  # the net holds the best weights
 
 
 def test_train_rejects_bad_arguments():

@@ -33,9 +33,20 @@ def test_no_duplicates_and_disjoint_split(pattern_sets):
         assert set(np.unique(ps.case[ps.train])) == set(np.unique(ps.case))  # stratified
         for number in np.unique(ps.case):  # and along each path: no long untrained stretch
             rows = ps.train[ps.case == number]
-            gap = len(rows) / rows.sum()  # patterns per training pattern
-            runs = np.diff(np.flatnonzero(np.concatenate([[True], rows, [True]])))
-            assert runs.max() <= 2 * np.ceil(gap), (ps.net, ps.digit, number)
+            stretch = np.ceil(len(rows) / rows.sum())  # patterns per training pattern, rounded up
+            trained = np.flatnonzero(rows)
+            assert trained[0] < stretch and len(rows) - 1 - trained[-1] < stretch, number
+            assert np.diff(trained).max(initial=1) < 2 * stretch, (ps.net, ps.digit, number)
+
+
+def test_shipped_pattern_files_are_what_the_generator_builds(pattern_sets):
+    from tendon_hand.core.training import load_patterns, patterns_path
+
+    for (net, digit), ps in pattern_sets.items():
+        shipped = load_patterns(patterns_path(digit, "abd" if "faann" in net else "flex"), net,
+                                digit)
+        for name in ("X", "D", "case", "train"):
+            assert np.array_equal(getattr(shipped, name), getattr(ps, name)), (net, digit, name)
         assert ps.X.min() >= 0 and ps.X.max() <= 1 and ps.D.min() >= 0 and ps.D.max() <= 1
 
 

@@ -491,7 +491,7 @@ def thesis_update(net, x, d, lr=THESIS_LR):
 
 
 class _Progress:
-    """What both training modes do after a cycle: log E, keep the best weights, the stop rule."""
+    """What every training mode does after a cycle: log E, keep the best weights, the stop rule."""
 
     def __init__(self, weights, emax, deadline, history):
         self.best_E, self.best_cycle = np.inf, 0
@@ -713,8 +713,9 @@ def _lm_cycles(net, X, D, emax, max_cycles, deadline, history, mu=1e-2):
 
     A step solves (J'J + mu I) d = J' r (r = d - o); it is taken if it lowers E, and mu then
     shrinks (toward Gauss-Newton); otherwise mu grows (toward a short gradient step) and the
-    step is solved again. With a few hundred weights J'J is small, so each cycle costs a few
-    milliseconds and E falls in a hundred or so cycles where Adam needs 10**5 epochs.
+    step is solved again; a trial step needs only a forward pass, the Jacobian is taken where
+    a step is kept. With a few hundred weights a cycle costs tens of milliseconds (the 10-20-5
+    FFENN: J is 3780 x 325), and E falls in a few hundred cycles where Adam needs 10**5 epochs.
     """
     bias = net.bias
     V, W = net.V.copy(), net.W.copy()
@@ -731,15 +732,16 @@ def _lm_cycles(net, X, D, emax, max_cycles, deadline, history, mu=1e-2):
             step = np.linalg.solve(A + mu * eye, g)
             V2 = V + step[:V.size].reshape(V.shape)
             W2 = W + step[V.size:].reshape(W.shape)
-            out, J2 = _jacobian(V2, W2, bias, Zb)
-            R2 = (D - out).ravel()
-            e2 = 0.5 * float(R2 @ R2)
+            R2 = D - _forward_batch(V2, W2, bias, X)[2]
+            e2 = 0.5 * float(np.vdot(R2, R2))
             if e2 < e or mu > 1e10:  # past 1e10 the step is ~0: the error cannot fall further
                 break
             mu *= 4.0
         cycle += 1
         if e2 < e:
-            V, W, J, R, e = V2, W2, J2, R2, e2
+            V, W, e = V2, W2, e2
+            out, J = _jacobian(V, W, bias, Zb)
+            R = (D - out).ravel()
             mu = max(mu / 3.0, 1e-12)
         reason = progress.after(cycle, e, (V, W))
         if reason:

@@ -34,7 +34,7 @@ ADAM_EMAX = {net: e / 2 for net, e in EMAX.items()}
 # Adam settings of the shipped weights (mode "adam"); thesis mode uses the thesis's rate 0.1.
 ADAM = {"lr": 0.02, "lr_final": 0.0002, "max_cycles": 1_200_000}
 THESIS_MAX_CYCLES = 200_000
-LM_MAX_CYCLES = 5_000  # Levenberg-Marquardt reaches ADAM_EMAX in 100-300 (docs/networks.md)
+LM_MAX_CYCLES = 5_000  # Levenberg-Marquardt reaches ADAM_EMAX in 100-600 (docs/networks.md)
 FINGERTIP_MM = 1.0  # closed-loop success: the fingertip within this of the goal's
 
 

@@ -246,6 +246,34 @@ def test_values_set_past_the_f_curves_stop_the_reading_ahead(keyed):
     assert handlers.STATE.unsampled == {(keyed.name, arm.name)}
     # Read ahead at frame 2 (frames 2-24) and at frame 3 (3-24), then never again.
     assert handlers.STATE.sampled == 23 + 22
+    # The add-on gone and the keys edited (an Action update): the curves are read again.
+    arm.animation_data.action.update_tag()
+    bpy.context.view_layer.update()
+    writes = handlers.STATE.writes
+    for k in range(12, 25):
+        bpy.context.scene.frame_set(k)
+        np.testing.assert_allclose(euler_of(keyed), expected_euler(keyed), atol=1e-6)
+    assert handlers.STATE.sampled == 23 + 22 + 13 and handlers.STATE.writes == writes
+    assert not handlers.STATE.unsampled and not handlers.STATE.misses
+
+
+def test_values_the_f_curves_may_not_tell_are_not_read_ahead(keyed):
+    """NLA, a remapped time: the pre handler leaves those frames to the post handler."""
+    arm, scene = keyed.data, bpy.context.scene
+    for change in ("nla", "remap"):
+        handlers.on_load_post()
+        if change == "nla":
+            track = arm.animation_data.nla_tracks.new()
+            track.mute = True  # a muted track: the action alone still animates
+        else:
+            scene.render.frame_map_old, scene.render.frame_map_new = 100, 200
+        for k in range(2, 8):
+            scene.frame_set(k)
+            np.testing.assert_allclose(euler_of(keyed), expected_euler(keyed), atol=1e-6)
+        assert handlers.STATE.sampled == 0
+        assert handlers.STATE.unsampled == {(keyed.name, arm.name)}
+        if change == "nla":
+            arm.animation_data.nla_tracks.remove(track)
 
 
 def test_a_wrong_prediction_is_corrected_in_the_same_frame(keyed):
