@@ -410,6 +410,8 @@ def test_train_rejects_bad_arguments():
     X, D = random_data(5, 4, 2, seed=0)
     with pytest.raises(ValueError):
         nw.train(net, X, D, mode="sgd")
+    with pytest.raises(ValueError, match="mode 'lm' takes no lr, batch_size"):
+        nw.train(net, X, D, mode="lm", lr=0.1, batch_size=4)
     with pytest.raises(ValueError):
         nw.train(net, X[:, :3], D)
     with pytest.raises(ValueError):

@@ -824,6 +824,10 @@ def train(net, X, D, *, mode="thesis", emax=0.002, max_cycles=100_000, max_secon
         out = _adam_cycles(net, X, D, lr, emax, max_cycles, deadline, batch_size, rng, history,
                            lr_final=lr_final)
     elif mode == "lm":
+        unused = [name for name, value in (("lr", lr), ("lr_final", lr_final), ("shuffle", shuffle),
+                                           ("batch_size", batch_size)) if value]
+        if unused:
+            raise ValueError(f"mode 'lm' takes no {', '.join(unused)} (it sets its own step)")
         out = _lm_cycles(net, X, D, emax, max_cycles, deadline, history)
     else:
         raise ValueError(f"mode must be 'thesis', 'adam' or 'lm', got {mode!r}")
