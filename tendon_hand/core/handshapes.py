@@ -343,19 +343,6 @@ MAX_ITERATIONS = 200
 LIFT_SHARES = (0.0, 0.5)  # grid starts with the lifted fingers this far toward their limit
 
 
-def _clamp_rows(model, Q):
-    """``model.clamp`` of every row of Q (N, n_dofs), vectorised."""
-    Q = np.clip(np.asarray(Q, dtype=float), model.lo, model.hi)  # (no NaN in a search)
-    if model.thumb:
-        Q[:, 3] = np.minimum(model.side_per_mcp * Q[:, 2], model.hi[3])
-    else:
-        share = 1.0 - model._abduction_loss * Q[:, 0]
-        a = Q[:, 3]
-        Q[:, 3] = np.where(a < 0.0, np.maximum(a, model.lo[3] * share),
-                           np.minimum(a, model.hi[3] * share))
-    return Q
-
-
 @dataclass
 class _Mover:
     """A finger that moves with the thumb in a search: which DOFs, their range, the angles it
@@ -430,12 +417,12 @@ class _Search:
         X = np.atleast_2d(X)
         qt = np.zeros((len(X), 5))
         qt[:, list(self.THUMB_FREE)] = X[:, :4]
-        qt = _clamp_rows(self.model, qt)
+        qt = self.model.clamp_many(qt)
         moved, k = {}, 4
         for f, m in self.movers.items():
             qf = np.broadcast_to(m.rest, (len(X), 4)).copy()
             qf[:, list(m.dofs)] = X[:, k:k + len(m.dofs)]
-            moved[f] = _clamp_rows(self.rig.models[f], qf)
+            moved[f] = self.rig.models[f].clamp_many(qf)
             k += len(m.dofs)
         return qt, moved
 
@@ -818,10 +805,10 @@ def _cross(rig, q, text):
     Qa[:, 0] = np.maximum(qa0[0], M)
     Qa[:, 1] = np.maximum(qa0[1], P)
     Qa[:, 3] = sa * 90.0  # as far toward b as the (flexion-dependent) range allows
-    Qa = _clamp_rows(ma, Qa)
+    Qa = ma.clamp_many(Qa)
     Qb = np.broadcast_to(qb0, (len(M), 4)).copy()
     Qb[:, 3] = sb * T * b_full
-    Qb = _clamp_rows(mb, Qb)
+    Qb = mb.clamp_many(Qb)
     m = _cross_measure(rig, a, b, *_phalanges(rig, a, Qa), *_phalanges(rig, b, Qb))
     ok = (m["swap_mm"] >= 3.0) & (m["gap_mm"] >= 0.0) & (m["palmar_mm"] > 0.0)
     effort = (T ** 2 + ((Qa[:, 0] - qa0[0]) / 30.0) ** 2 + ((Qa[:, 1] - qa0[1]) / 30.0) ** 2)

@@ -256,15 +256,19 @@ class DigitModel:
         else:
             q = np.column_stack([parts[:, 0], parts[:, 1], parts[:, 2],
                                  parts[:, 3] - parts[:, 4]])
-        q = np.clip(q, self.lo, self.hi)
+        return self.clamp_many(q)
+
+    def clamp_many(self, Q):
+        """:meth:`clamp_list` of every row of Q (N, n_dofs), as a new array; Q holds no NaN."""
+        Q = np.clip(np.asarray(Q, dtype=float), self.lo, self.hi)
         if self.thumb:
-            q[:, 3] = np.minimum(self.side_per_mcp * q[:, 2], self._hi[3])
+            Q[:, 3] = np.minimum(self.side_per_mcp * Q[:, 2], self._hi[3])
         else:
-            share = 1.0 - self._abduction_loss * q[:, 0]
-            a = q[:, 3]
-            q[:, 3] = np.where(a < 0.0, np.maximum(a, self._lo[3] * share),
+            share = 1.0 - self._abduction_loss * Q[:, 0]
+            a = Q[:, 3]
+            Q[:, 3] = np.where(a < 0.0, np.maximum(a, self._lo[3] * share),
                                np.minimum(a, self._hi[3] * share))
-        return q
+        return Q
 
 
 def hand_models(spec):
