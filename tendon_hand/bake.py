@@ -141,7 +141,7 @@ def channels(obj, timeline, *, wrist=True, bake_bones=False):
     for digit in DIGITS:
         values = np.clip(np.asarray(timeline.lengths[digit], dtype=float), 0.0, 1.0)
         for k, tendon in enumerate(tendons(digit)):
-            out.append(Channel(arm, f"tendon_hand.{digit}.{tendon}", 0, digit.capitalize(),
+            out.append(Channel(arm, rigdata.tendon_path(digit, tendon), 0, digit.capitalize(),
                                values[:, k]))
     if wrist:
         quats = quaternions(np.asarray(timeline.wrist_rotation, dtype=float))

@@ -257,8 +257,13 @@ def rig_model(arm, info=None):
 
 
 # -- tendon values -------------------------------------------------------------------------
+def tendon_path(digit, tendon):
+    """The data path of a tendon property on a rig (what its F-curve animates)."""
+    return f"tendon_hand.{digit}.{tendon}"
+
+
 def readable_curves(arm, scene):
-    """``{data_path: F-curve}`` of ``arm``'s action, or None where its F-curves may not be all
+    """``anim.fcurve_map`` of ``arm``, or None where its F-curves may not be all
     that sets the tendon values: NLA tracks, drivers on the tendons, an action blended or
     weakened, time remapped by the scene (``frame_map_old/new``).
 
@@ -271,7 +276,7 @@ def readable_curves(arm, scene):
             or scene.render.frame_map_old != scene.render.frame_map_new
             or any(d.data_path.startswith("tendon_hand.") for d in ad.drivers)):
         return None
-    return {fc.data_path: fc for fc in anim.fcurves(arm) if fc.array_index == 0}
+    return anim.fcurve_map(arm)
 
 
 def curve_keys(arm, rig, curves, times):
@@ -287,7 +292,7 @@ def curve_keys(arm, rig, curves, times):
         spans.append((len(columns), len(columns) + len(rig.inputs[digit])))
         for k in rig.inputs[digit]:
             name = tendons(digit)[k]
-            fc = curves.get(f"tendon_hand.{digit}.{name}")
+            fc = curves.get((tendon_path(digit, name), 0))
             if (fc is None or fc.mute or (fc.group is not None and fc.group.mute)
                     or not (len(fc.keyframe_points) or len(fc.modifiers))):
                 columns.append([getattr(group, name)] * len(times))
@@ -321,4 +326,5 @@ def log_move(arm, move):
 
 __all__ = ["MOVE_LOG_SIZE", "RigError", "RigModel", "adopt_raw", "curve_keys", "forget_poses",
            "hand_objects", "is_tendon_rig", "log_move", "objects_using", "read_all",
-           "read_values", "readable_curves", "reset", "rig_info", "rig_model", "rig_object"]
+           "read_values", "readable_curves", "reset", "rig_info", "rig_model", "rig_object",
+           "tendon_path"]

@@ -17,7 +17,7 @@ def key_all_tendons(arm, frame):
     count = 0
     for digit in DIGITS:
         group = getattr(arm.tendon_hand, digit)
-        values = {f"tendon_hand.{digit}.{t}": getattr(group, t) for t in tendons(digit)}
+        values = {rigdata.tendon_path(digit, t): getattr(group, t) for t in tendons(digit)}
         anim.insert_keys(arm, values, frame, group=digit.capitalize())
         count += len(values)
     arm.update_tag()
