@@ -77,6 +77,8 @@ def _cmd_spec(args):
 def _cmd_train(args):
     if args.thesis:
         return _train_thesis(args)
+    if args.form == "gain":
+        return _train_gain(args)
     if args.seeds != [0, 1, 2] or args.lengths != "ours":
         raise InputError("--seeds and --lengths go with --thesis")
     from .core.ahnn import KINDS
@@ -100,6 +102,36 @@ def _cmd_train(args):
             train_digit_net(models, digit, kind, mode=args.mode, seed=args.seed,
                             hidden=args.hidden, max_seconds=args.max_seconds,
                             coverage=args.coverage, poses=poses, **_dirs(args))
+    return 0
+
+
+def _train_gain(args):
+    """The gain-form networks of each digit (``core.gaintraining``), both kinds together."""
+    if args.kind or args.coverage or args.mode != "adam" or args.hidden:
+        raise InputError("--kind, --coverage, --mode and --hidden go with --form thesis "
+                         "(the gain form trains both networks of a digit on the coverage "
+                         "pairs; docs/networks.md)")
+    from pathlib import Path
+
+    from .core.ahnn import KINDS, weights_dir, weights_path
+    from .core.commands import load_database
+    from .core.coverage import command_poses, coverage_pairs, settings
+    from .core.gaintraining import train_digit
+    from .core.solver import Hand
+    from .core.weights import save_weights
+
+    hand = Hand(_spec(args))
+    poses, config = command_poses(load_database()[0], hand), settings()
+    directory = Path(args.weights_dir) if args.weights_dir else weights_dir("gain")
+    directory.mkdir(parents=True, exist_ok=True)
+    for digit in [args.digit] if args.digit else list(hand.models):
+        model = hand.models[digit]
+        pairs = coverage_pairs(model, poses, seed=args.seed, config=config)
+        nets, metas = train_digit(model, pairs, heldout_share=config["heldout_share"],
+                                  seed=[config["seed"], args.seed], max_seconds=args.max_seconds,
+                                  log=lambda line: print(line, file=sys.stderr))
+        for kind in KINDS:
+            save_weights(weights_path(digit, kind, directory), nets[kind], metas[kind])
     return 0
 
 
@@ -193,12 +225,14 @@ def _cmd_evaluate(args):
     report = evaluate(hand_models(spec), build_skeleton(spec), random_n=args.random_starts,
                       one_network=args.one_network, hand=hand, database=database,
                       loco=args.loco, log=lambda line: print(line, file=sys.stderr),
-                      **_dirs(args))
+                      form=args.form, **_dirs(args))
     if args.json:
         print(json.dumps(report, indent=1))
     else:
+        print(f"networks: {report['form']} form")
         for net, entry in report.items():
-            if net in ("transitions", "transitions_heldout_texts", "random_pairs_digit"):
+            if net in ("form", "transitions", "transitions_heldout_texts",
+                       "random_pairs_digit"):
                 continue
             print(net)
             for split in ("train", "thesis_test", "heldout"):
@@ -354,6 +388,10 @@ def build_parser():
                        help="the thesis's experiment like for like: its first FFENN set, "
                             "10-9-5 and 4-5-2 without bias, its initial weights and "
                             "back-propagation (docs/networks.md)")
+        p.add_argument("--form", choices=("gain", "thesis"), default=None,
+                       help="the networks' form: gain (the shipped default: activations in "
+                            "proportion to the length change left) or thesis (its design, "
+                            "lengths straight to activations); docs/networks.md")
         p.add_argument("--runs-dir", default=None,
                        help="with --thesis: folder of the runs' weight files (default: "
                             "bench/thesis_runs in a source checkout, the measured runs of "

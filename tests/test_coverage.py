@@ -123,7 +123,7 @@ def test_a_networks_own_goal_is_reached_by_its_own_teacher(hand):
         a = cov.teach(model, q, goal, abd)
         assert not cov.teach(model, q, goal, flex).any()
         new = apply_activations(model, q, abd, a)
-        if np.max(np.abs(new - goal)) > REACHED_DEG:  # from the far side: midline first
+        if np.max(np.abs(new - goal)) > REACHED_DEG:  # limit to limit: midline first
             new = apply_activations(model, new, abd, cov.teach(model, new, goal, abd))
         assert np.max(np.abs(new - goal)) <= REACHED_DEG
 

@@ -6,8 +6,9 @@ import pytest
 from tendon_hand.core.ahnn import AHNN, apply_activations, drive, weights_path
 from tendon_hand.core.errors import SpecError
 from tendon_hand.core.network import Network
-from tendon_hand.core.patterns import NETS, build_patterns, net_digits
+from tendon_hand.core.patterns import NETS, activation_of, build_patterns, net_digits
 from tendon_hand.core.postures import posture_angles
+from tendon_hand.core.solver import antagonist, slack
 from tendon_hand.core.spec import default_spec
 from tendon_hand.core.tendons import hand_models
 from tendon_hand.core.weights import save_weights
@@ -72,7 +73,10 @@ def full(model, tendons, values):
 
 def test_desired_activations_reach_the_goal_through_the_solver(pattern_sets):
     """The patterns teach exactly what works: applying a pattern's desired output from its
-    current posture ends at its goal posture, for every pattern of every network."""
+    current posture ends at its goal posture, for every pattern of every network. Only a
+    swing across the midline that needs more than a whole activation (the finger from one
+    side's limit toward the other's) takes two steps: the first ends at the midline."""
+    two_steps = 0
     for (net, digit), ps in pattern_sets.items():
         model, tendons = MODELS[digit], NETS[net].tendons
         k = len(tendons)
@@ -80,7 +84,21 @@ def test_desired_activations_reach_the_goal_through_the_solver(pattern_sets):
             goal = model.pose(full(model, tendons, x[:k]))
             start = model.pose(full(model, tendons, x[k:]))
             end = apply_activations(model, start, tendons, d)
+            if np.max(np.abs(end - goal)) >= 1e-6:
+                # The pulling tendon is slack and its own change plus its antagonist's
+                # payout is more than 1.
+                t = tendons[int(np.argmax(d))]
+                other = antagonist(model, t)
+                assert d.max() == 1.0 and slack(model, start, t), (net, digit)
+                own = abs(x[tendons.index(t)] - x[k + tendons.index(t)])
+                assert own + 1.0 - model.length(model.tendon_index(other), start) > 1.0
+                assert end[model.dofs.index("abd")] == pytest.approx(0.0, abs=1e-9)
+                again = [activation_of(model, end, t, v) for t, v in zip(tendons, x[:k],
+                                                                             strict=True)]
+                end = apply_activations(model, end, tendons, again)
+                two_steps += 1
             assert np.max(np.abs(end - goal)) < 1e-6, (net, digit)
+    assert two_steps == 8  # cases 27 and 46 start at the far limit: one pattern each, four fingers
 
 
 def test_flexors_pull_first_and_a_slack_fdp_retries():
@@ -96,13 +114,25 @@ def test_flexors_pull_first_and_a_slack_fdp_retries():
     assert end == pytest.approx(hook, abs=1e-6)
 
 
-def test_a_small_pull_on_a_slack_tendon_is_ignored():
+def test_a_slack_tendon_pays_out_its_antagonist():
+    """The DI of an adducted finger is slack: its pull first lets the PI lengthen by as much,
+    so the finger comes back toward the midline in proportion, without a jump."""
     model = MODELS["middle"]
     adducted = posture_angles(model, "ADDUCT")
-    assert apply_activations(model, adducted, ("DI", "PI"), [0.01, 0.0]) == pytest.approx(
-        adducted)
-    abducted = apply_activations(model, adducted, ("DI", "PI"), [1.0, 0.0])
+    pi = model.tendon_index("PI")
+    assert model.length(pi, adducted) == pytest.approx(0.0)
+    last = adducted[3]
+    for a in (0.002, 0.01, 0.1, 0.5, 0.9):
+        q = apply_activations(model, adducted, ("DI", "PI"), [a, 0.0])
+        assert model.length(pi, q) == pytest.approx(a, abs=1e-9)
+        assert q[3] > last
+        last = q[3]
+    midline = apply_activations(model, adducted, ("DI", "PI"), [1.0, 0.0])
+    assert midline[3] == pytest.approx(0.0, abs=1e-9)
+    abducted = apply_activations(model, midline, ("DI", "PI"), [1.0, 0.0])
     assert abducted[3] == pytest.approx(model.hi[3])
+    assert apply_activations(model, adducted, ("DI", "PI"), [0.0005, 0.0]) == pytest.approx(
+        adducted)  # below the noise floor
 
 
 def test_missing_or_misshaped_weights_name_the_file(tmp_path):

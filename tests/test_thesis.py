@@ -197,7 +197,7 @@ def test_cli_thesis_errors_are_one_line(tmp_path, capsys):
 def test_one_network_for_every_finger_reuses_the_index_networks():
     from tendon_hand.core.ahnn import AHNN
 
-    own, one = AHNN.load(), AHNN.load(one_network=True)
+    own, one = AHNN.load(form="thesis"), AHNN.load(one_network=True, form="thesis")
     for finger in ("middle", "ring", "pinky"):
         assert one.nets[finger].flex is one.nets["index"].flex
         assert one.nets[finger].abd is one.nets["index"].abd

@@ -108,7 +108,7 @@ def main(argv=None):
         if a.save:
             np.savez(f"{a.save}_{kind}.npz", V=net.V, W=net.W)
 
-    shipped = AHNN.load()
+    shipped = AHNN.load(form="thesis")
 
     class Controller:
         """Steps as AHNN.step: both networks' activations from q, flexion applied first."""

@@ -1,6 +1,7 @@
 """Print how natural the signed motion is over every ordered letter/digit pair (docs/motion.md).
 
     python tools/motion_report.py [--fps 24] [--letters ABC...] [--json FILE] [--worst 10]
+                                  [--form gain|thesis]
 
 Plans each ordered pair of the shipped letters and digits as a two-letter text (1296 pairs
 for A-Z and 0-9), measures the transition between them per digit with core/motion.py
@@ -18,6 +19,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from tendon_hand.core import motion  # noqa: E402
+from tendon_hand.core.ahnn import AHNN  # noqa: E402
 from tendon_hand.core.commands import load_database  # noqa: E402
 from tendon_hand.core.solver import Hand  # noqa: E402
 from tendon_hand.core.spec import default_spec  # noqa: E402
@@ -44,6 +46,8 @@ def main():
     parser.add_argument("--letters", help="only pairs of these letters (default: all)")
     parser.add_argument("--json", help="write the summary and records to this file")
     parser.add_argument("--worst", type=int, default=10, help="worst transitions listed")
+    parser.add_argument("--form", choices=("gain", "thesis"), default=None,
+                        help="the networks' form (default: the shipped default)")
     args = parser.parse_args()
     db, _ = load_database()
     hand = Hand(default_spec())
@@ -58,7 +62,8 @@ def main():
             print(f"  {share:4.0%} of {len(pairs)} pairs, {time.perf_counter() - start:.0f} s",
                   file=sys.stderr, flush=True)
 
-    records = motion.pair_motion(db, hand, pairs, fps=args.fps, progress=progress)
+    records = motion.pair_motion(db, hand, pairs, fps=args.fps, progress=progress,
+                                 ahnn=AHNN.load(form=args.form))
     summary = motion.summarise(records, pairs=len(pairs))
     print(f"{len(pairs)} ordered pairs at {args.fps:g} fps, human bound: a joint's range in "
           f"{motion.HUMAN_FASTEST_S * 1000:.0f} ms with a minimum-jerk profile "

@@ -40,7 +40,7 @@ def errors(ahnn, net_name):
 
 
 def main():
-    ahnn = AHNN.load()
+    ahnn = AHNN.load(form="thesis")
     for net_name in NETS:
         data = errors(ahnn, net_name)
         fig, axes = plt.subplots(1, 3, figsize=(12, 3.4), sharey=False)

@@ -85,7 +85,7 @@ def run_row(models, name, seeds):
     if setup is None:  # the shipped weights on the shipped patterns
         net_name = name.split("-")[0]
         kind = "flex" if net_name == "ffenn" else "abd"
-        nets = AHNN.load().nets["index"]
+        nets = AHNN.load(form="thesis").nets["index"]
         net = nets.flex if kind == "flex" else nets.abd
         ps = load_patterns(patterns_path("index", kind), net_name, "index")
         data = th.Data(ps.X, ps.D, ps.case, ps.train, None)

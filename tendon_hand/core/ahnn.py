@@ -5,7 +5,11 @@ abduction/adduction network turn (goal lengths, current lengths) into tendon act
 the activations are applied through the cascade solver. Used once, that is the thesis's AHNN;
 repeated until the digit stops moving, it is a feedback controller (:func:`drive`).
 
-Weight files: ``data/weights/<digit>_<kind>.npz`` with kind "flex" or "abd" (ten in all).
+Two forms of network (docs/networks.md): "gain" (``gainnet``, shipped in
+``data/weights/gain/``, the default) outputs a gain on the length change still to make, so its
+activations vanish at the goal; "thesis" (``network.Network``, ``data/weights/``) is the
+thesis's design, goal and current lengths straight to activations. Weight files:
+``<digit>_<kind>.npz`` with kind "flex" or "abd" (ten per form).
 """
 
 import functools
@@ -15,22 +19,32 @@ from pathlib import Path
 import numpy as np
 
 from .anatomy import DIGITS, FINGERS, tendons
+from .gainnet import GainNetwork
 from .network import NetworkStack
 from .patterns import NETS, net_for
-from .solver import MEMO_LIMIT, cascade, model_memo
+from .solver import MEMO_LIMIT, antagonist, cascade, model_memo, slack
 from .weights import load_weights
 
 WEIGHTS_DIR = Path(__file__).resolve().parent.parent / "data" / "weights"
+FORMS = ("gain", "thesis")
+DEFAULT_FORM = "gain"
 KINDS = ("flex", "abd")
 THRESHOLD = 0.001  # activations below this are network noise, not a pull
-# A slack tendon (its joint on the far side, e.g. DI of an adducted finger) has a flat stretch
-# to take up before it moves anything. An activation below SLACK_ENGAGE is noise and leaves
-# it slack; SLACK_ENGAGE takes the slack up, bringing the joint back to the midline, and the
-# rest of the range pulls past it: a in [SLACK_ENGAGE, 1] pulls the tendon by
-# (a - SLACK_ENGAGE) / (1 - SLACK_ENGAGE) of its length from the midline, so a = 1 is the
-# full pull either way and the midline itself can be asked for (docs/networks.md).
-SLACK_ENGAGE = 0.05
+# A slack tendon (its joint on the far side, e.g. the PI of an abducted finger) is paid out
+# by its antagonist: its pull first lets the antagonist lengthen by as much (the joint
+# moves back toward the midline), and what is left pulls it past the midline. So the
+# activation is the pair's length change, and the joint follows it without a jump
+# (docs/networks.md, "Coverage patterns").
 REACHED_DEG = 0.5  # the controller stops when every joint is this close to the goal
+
+
+def weights_dir(form=DEFAULT_FORM):
+    """The shipped weights of network form ``form`` ("gain" or "thesis")."""
+    if form not in FORMS:
+        from .errors import InputError
+
+        raise InputError(f"network form must be one of {', '.join(FORMS)}, got {form!r}")
+    return WEIGHTS_DIR / "gain" if form == "gain" else WEIGHTS_DIR
 
 
 def weights_path(digit, kind, directory=WEIGHTS_DIR):
@@ -70,26 +84,20 @@ def _apply_activations(model, q, tendons, activation):
         if a <= THRESHOLD:
             continue
         i = model.tendon_index(tendon)
-        if _slack(model, q, tendon):
-            if a < SLACK_ENGAGE:
-                continue
-            q = _to_midline(model, q, tendon)
-            a = (a - SLACK_ENGAGE) / (1.0 - SLACK_ENGAGE)
+        other = antagonist(model, tendon)  # only a tendon with an antagonist goes slack
+        if other is not None and slack(model, q, tendon):
+            j = model.tendon_index(other)
+            before = model.length(j, q)
+            q = cascade(model, q, other, min(before + a, 1.0))
+            a -= model.length(j, q) - before
             todo[tendon] = a
+            if a <= THRESHOLD or slack(model, q, tendon):
+                continue
         before = model.length(i, q)
         target = before - a if kinds[tendon] == "flexor" else before + a
         q = cascade(model, q, tendon, min(max(target, 0.0), 1.0))
         todo[tendon] = a - abs(model.length(i, q) - before)
     return q
-
-
-def _to_midline(model, q, tendon):
-    """``q`` with the DOFs that leave ``tendon`` slack at their midline (0)."""
-    q = np.array(q, dtype=float)
-    d = model.defs[model.tendon_index(tendon)]
-    for p in d.moment_arms:
-        q[model.part_dof[model.parts.index(p)][0]] = 0.0
-    return model.clamp(q)
 
 
 _LOADED = {}  # weight file -> ((mtime_ns, size), Network as read)
@@ -115,13 +123,6 @@ def _load_network(path):
 def _rows(digit, names):
     """Indices of the tendons ``names`` among the digit's (``anatomy.tendons`` order)."""
     return np.array([tendons(digit).index(t) for t in names])
-
-
-def _slack(model, q, tendon):
-    """True when every part ``tendon`` pulls lies on the far side of its joint."""
-    d = model.defs[model.tendon_index(tendon)]
-    sides = [model.part_dof[model.parts.index(p)] for p in d.moment_arms]
-    return all(side * q[dof] < -1e-9 for dof, side in sides)
 
 
 @dataclass
@@ -156,7 +157,8 @@ class AHNN:
             stacks = []
             for kind in KINDS:
                 nets = [getattr(self.nets[d], kind) for d in DIGITS]
-                if len({(n.shape, n.bias) for n in nets}) != 1:
+                if any(isinstance(n, GainNetwork) for n in nets) or \
+                        len({(n.shape, n.bias) for n in nets}) != 1:
                     stacks = []
                     break
                 names = [getattr(self.nets[d], f"{kind}_tendons") for d in DIGITS]
@@ -186,13 +188,19 @@ class AHNN:
         return out
 
     @classmethod
-    def load(cls, directory=WEIGHTS_DIR, *, one_network=False):
+    def load(cls, directory=None, *, one_network=False, form=None):
         """Load the ten weight files; a missing or bad file raises SpecError naming it.
 
-        ``one_network``: the fingers II-V all use the index finger's two networks, as the
-        thesis reused one FFENN and one FAANN for every finger (5.4.3); the thumb keeps its own.
-        Accuracy per finger: docs/networks.md.
+        ``form``: "gain" or "thesis" (default: the form of the files in ``directory``, or
+        DEFAULT_FORM's shipped weights when no directory is given); a file of the other form
+        is refused. ``one_network``: the fingers II-V all use the index finger's two
+        networks, as the thesis reused one FFENN and one FAANN for every finger (5.4.3); the
+        thumb keeps its own. Accuracy per finger: docs/networks.md.
         """
+        from .errors import SpecError
+
+        if directory is None:
+            directory = weights_dir(DEFAULT_FORM if form is None else form)
         nets = {}
         for digit in DIGITS:
             if one_network and digit in FINGERS and digit != "index":
@@ -202,17 +210,24 @@ class AHNN:
             for kind in KINDS:
                 spec = NETS[net_for(digit, kind)]
                 k = len(spec.tendons)
-                net = _load_network(weights_path(digit, kind, directory))
-                if net.shape[0] != 2 * k or net.shape[2] != k:
-                    from .errors import SpecError
-
-                    raise SpecError(weights_path(digit, kind, directory),
-                                    f"network shape {net.shape} does not fit the {k} tendons "
-                                    f"{', '.join(spec.tendons)}")
+                path = weights_path(digit, kind, directory)
+                net = _load_network(path)
+                gain = isinstance(net, GainNetwork)
+                if form is None:
+                    form = "gain" if gain else "thesis"
+                if gain != (form == "gain"):
+                    raise SpecError(path, f"a {'gain' if gain else 'thesis'}-form network "
+                                    f"where {form}-form networks were asked for")
+                n_in = 2 * len(tendons(digit)) if gain else 2 * k
+                if net.shape[0] != n_in or net.shape[2] != k:
+                    raise SpecError(path, f"network shape {net.shape} does not fit the {k} "
+                                    f"tendons {', '.join(spec.tendons)}")
                 loaded[kind] = (net, spec.tendons)
             nets[digit] = DigitNets(loaded["flex"][0], loaded["abd"][0], loaded["flex"][1],
                                     loaded["abd"][1])
-        return cls(nets)
+        ahnn = cls(nets)
+        ahnn.form = form
+        return ahnn
 
     def activations(self, model, q, goal, goal_lengths=None):
         """{tendon: activation} for moving the digit of ``model`` from ``q`` toward ``goal``.
@@ -227,8 +242,8 @@ class AHNN:
     def _digit_activations(self, digit, current, target):
         nets = self.nets[digit]
         # Remembered by the exact inputs while the digit's networks keep their weights
-        # (assigning a network's V or W replaces its inference arrays, and the memo).
-        weights = (nets.flex._inf, nets.abd._inf)
+        # (assigning a network's weights replaces its stamp, and the memo).
+        weights = (nets.flex.stamp, nets.abd.stamp)
         memo = self._memos.get(digit)
         if memo is None or memo[0] != weights or len(memo[1]) >= MEMO_LIMIT:
             memo = self._memos[digit] = (weights, {})
@@ -239,6 +254,10 @@ class AHNN:
         out = {}
         for net, names in ((nets.flex, nets.flex_tendons), (nets.abd, nets.abd_tendons)):
             index = _rows(digit, tuple(names))
+            if isinstance(net, GainNetwork):
+                y = net.forward(np.concatenate((target, current)), target[index] - current[index])
+                out.update(zip(names, y.tolist(), strict=True))
+                continue
             x = np.concatenate((target[index], current[index]))
             out.update(zip(names, [0.0 if v < 0.0 else 1.0 if v > 1.0 else v
                                    for v in net.forward(x).tolist()], strict=True))
@@ -277,4 +296,5 @@ def drive(ahnn, model, q, goal, max_steps=10, goal_lengths=None, kinds=KINDS):
     return path, False
 
 
-__all__ = ["AHNN", "FINGERS", "apply_activations", "drive", "weights_path"]
+__all__ = ["AHNN", "DEFAULT_FORM", "FINGERS", "FORMS", "apply_activations", "drive",
+           "weights_dir", "weights_path"]

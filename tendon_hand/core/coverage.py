@@ -17,7 +17,7 @@ the teacher's own loop from its start (at most ``steps`` of them; with the shipp
 every pair reaches its goal within two, a test checks it), so the networks learn the states
 their own feedback steps lead to. One step cannot always land: the thumb's EPL, a flexion
 tendon, also lowers the metacarpal's abduction, which the abduction network (reading only the
-APL and AP) cannot foresee, and an abduction across the midline first takes up the slack.
+APL and AP) cannot foresee.
 
 The teacher's step, per network (eps: a hair):
 
@@ -29,8 +29,8 @@ The teacher's step, per network (eps: a hair):
   EPB the CMC and then the MCP; the FPL flexes the IP, the OP the CMC, and the FPB the CMC to
   its limit and then the MCP (the EPB then takes the CMC back). The EPL's fraction is the
   larger one IP or MCP needs; the other is flexed before so that the fraction lands it.
-* abduction: the DI / APL and the PI / AP to the goal's side; a slack one takes up its slack
-  first (``ahnn.SLACK_ENGAGE``), which brings the finger to the midline.
+* abduction: the DI / APL and the PI / AP to the goal's side; a slack one's activation also
+  pays out its antagonist on the way to the midline (``ahnn``'s slack rule).
 """
 
 from dataclasses import dataclass
@@ -39,10 +39,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .ahnn import KINDS, REACHED_DEG, SLACK_ENGAGE, _slack, apply_activations
+from .ahnn import KINDS, REACHED_DEG, apply_activations
 from .generalisation import random_postures, text_pairs
 from .patterns import NETS, net_for
-from .solver import _blocked
+from .solver import _blocked, antagonist, slack
 from .tomltext import read_data
 
 COVERAGE_PATH = Path(__file__).resolve().parent.parent / "data" / "coverage.toml"
@@ -161,33 +161,25 @@ def _thumb_flex(model, q, goal):
 
 def _abduction(model, q, goal, toward, away):
     """{tendon: activation} of an abduction pair: ``toward`` pulls the DOF up, ``away``
-    down (finger: DI and PI, both flexors of one side each; thumb: APL and AP)."""
+    down (finger: DI and PI, both flexors of one side each; thumb: APL and AP). A slack
+    tendon's activation first pays out its antagonist back to the midline (``ahnn``)."""
     k = model.dofs.index("cmc_abd" if model.thumb else "abd")
     a0, ag = q[k], goal[k]
     out = {toward: 0.0, away: 0.0}
     if abs(ag - a0) <= EPS:
         return out
-    up = ag > a0
-    tendon = toward if up else away
+    tendon = toward if ag > a0 else away
     s = np.array(q, dtype=float)
-    engage = 0.0
-    if _slack(model, s, tendon):
-        s[k] = 0.0
-        s = model.clamp(s)
-        engage = SLACK_ENGAGE
-        if (ag > 0.0) != up and abs(ag) > EPS:
-            # Back to the midline only: the other side's tendon goes on from there next
-            # step (the finger's order is DI, then PI: PI can go on in the same step).
-            out[tendon] = engage
-            if not model.thumb and tendon == toward:
-                t = s.copy()
-                t[k] = ag
-                out[away] = _lengths_change(model, away, s, model.clamp(t))
-            return out
+    pull = 0.0
+    other = antagonist(model, tendon)
+    if other is not None and slack(model, s, tendon):
+        t = s.copy()
+        t[k] = ag if (ag > 0.0) == (a0 > 0.0) else 0.0  # toward the midline, at most to it
+        pull = _lengths_change(model, other, s, model.clamp(t))
+        s = model.clamp(t)
     t = s.copy()
     t[k] = ag
-    pull = _lengths_change(model, tendon, s, model.clamp(t))
-    out[tendon] = engage + (1.0 - engage) * pull if engage else pull
+    out[tendon] = pull + _lengths_change(model, tendon, s, model.clamp(t))
     return out
 
 

@@ -172,6 +172,11 @@ class Network:
         self._inf = _Inference(self._V, self._W, self.bias)
 
     @property
+    def stamp(self):
+        """An object that changes whenever the weights do (for results remembered by them)."""
+        return self._inf
+
+    @property
     def shape(self):
         """(n_in, n_hidden, n_out)."""
         return (self._V.shape[1] - self.bias, self._V.shape[0], self._W.shape[0])

@@ -33,7 +33,7 @@ import numpy as np
 from .anatomy import FINGERS
 from .cases import load_cases, plan
 from .postures import posture_angles
-from .solver import cascade
+from .solver import antagonist, cascade, slack
 
 
 @dataclass(frozen=True)
@@ -69,9 +69,17 @@ def net_for(digit, kind):
     return f"thumb_{base}" if digit == "thumb" else base
 
 
-def activation_of(model, q, tendon, target):
-    """Length change still to make for ``tendon`` to reach ``target`` from pose ``q``."""
-    return abs(target - model.length(model.tendon_index(tendon), q))
+def activation_of(model, q, tendon, target, current=None):
+    """Activation still needed for ``tendon`` to reach ``target`` from pose ``q``: its length
+    change (from ``current``, default its length at ``q``), and where it is slack first its
+    antagonist's payout back to the midline (the slack rule of ``ahnn``), at most 1: a swing
+    that needs more takes two steps."""
+    i = model.tendon_index(tendon)
+    change = abs(target - (model.length(i, q) if current is None else current))
+    other = antagonist(model, tendon)
+    if other is None or not slack(model, q, tendon):
+        return change
+    return min(change + 1.0 - model.length(model.tendon_index(other), q), 1.0)
 
 
 def case_patterns(model, case, tendons, samples):
@@ -96,9 +104,9 @@ def case_patterns(model, case, tendons, samples):
             value = begin + s * (target - begin)
             q = cascade(model, q_start, tendon, value)
             out = np.zeros(len(tendons))
-            out[tendons.index(tendon)] = abs(target - value)
-            for later, b, t, _ in moves[k + 1:]:
-                out[tendons.index(later)] += abs(t - b)
+            out[tendons.index(tendon)] = activation_of(model, q, tendon, target, value)
+            for later, b, t, q_later in moves[k + 1:]:
+                out[tendons.index(later)] += activation_of(model, q_later, later, t, b)
             X.append(np.concatenate([goal_n, model.lengths(q)[index]]))
             D.append(out)
     return np.array(X), np.array(D)

@@ -27,12 +27,12 @@ frames), resolves each letter's pose (``handshapes.resolve``) and fills every fr
   step gets its share of the eased progress by its joint change and, inside it, the share
   ``s`` at which the joints have gone that far along its path (sampled by
   ``_Segment.measure`` when a frame falls in the step). A cascade moves its stages one after
-  another, so equal shares of ``s`` stalled a joint and then snapped it across its range; a
-  slack tendon's least pull swings its joint across the slack, which the frames show as a
-  move between its two sides. The last frame of every transition is the next letter's exact
-  pose. ``Timeline.transitions`` records, per transition and digit, which phases ran;
-  ``Timeline.network_reached`` says per transition whether the networks alone reached the
-  goal, ``Timeline.phase_counts`` how every digit's move was made.
+  another, so equal shares of ``s`` stalled a joint and then snapped it across its range;
+  where a step jumps, the frames show a move between its two sides. The last frame of every
+  transition is the next letter's exact pose. ``Timeline.transitions`` records, per
+  transition and digit, which phases ran; ``Timeline.network_reached`` says per transition
+  whether the networks alone reached the goal, ``Timeline.phase_counts`` how every digit's
+  move was made.
 * **Wrist.** Between letters the hand frame's rotation is interpolated by quaternion slerp and
   its offset linearly, both with the same smoothstep easing. The second of a doubled letter
   (``LetterTiming.double``) is shown by ``timing.double_letter``: ``slide`` moves the hand
@@ -108,12 +108,11 @@ class _Segment:
         """Sample the step's joint path at ``samples`` + 1 shares and find its jumps (for
         :meth:`point`).
 
-        A cascade can jump: a slack tendon's length is flat across its slack, so the least
-        pull swings the joint across it. An interval between two samples that moves more than
-        ``JUMP_DEG`` and twice the other intervals' mean, and does not shrink when halved ten
-        times, holds such a jump; the frames show it as a joint-space move between its two
-        sides, which keep every tendon length the model allows there (the slack tendon's
-        stays flat).
+        A step can jump where its joints do not follow the activation continuously (a slack
+        tendon did before its antagonist paid out, ``ahnn``). An interval between two samples
+        that moves more than ``JUMP_DEG`` and twice the other intervals' mean, and does not
+        shrink when halved ten times, holds such a jump; the frames show it as a joint-space
+        move between its two sides.
         """
         shares = np.linspace(0.0, 1.0, samples + 1)
         q = [self.start] + [self.at(ahnn, model, x) for x in shares[1:-1]] + [self.end]

@@ -236,6 +236,26 @@ def _stage_crossing(model, i, q, step, value, sign, ends):
     return kinks[k - 1] + (kinks[k] - kinks[k - 1]) * a / (a - b)
 
 
+def slack(model, q, tendon):
+    """True when every part ``tendon`` pulls lies on the far side of its joint."""
+    d = model.defs[model.tendon_index(tendon)]
+    sides = [model.part_dof[model.parts.index(p)] for p in d.moment_arms]
+    return all(side * q[dof] < -1e-9 for dof, side in sides)
+
+
+def antagonist(model, tendon):
+    """The tendon pulling ``tendon``'s joint the other way (DI and PI), or None."""
+    memo = model_memo(model, "antagonist")
+    if tendon not in memo:
+        def sides(name):
+            d = model.defs[model.tendon_index(name)]
+            return {model.part_dof[model.parts.index(p)] for p in d.moment_arms}
+
+        opposite = {(dof, -side) for dof, side in sides(tendon)}
+        memo[tendon] = next((t for t in model.tendons if sides(t) == opposite), None)
+    return memo[tendon]
+
+
 @dataclass
 class Move:
     """One entry of the move log."""

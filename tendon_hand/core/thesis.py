@@ -395,7 +395,7 @@ def shipped_reuse(models):
     from .ahnn import AHNN
     from .training import load_patterns, patterns_path
 
-    ahnn = AHNN.load()
+    ahnn = AHNN.load(form="thesis")
     out = {}
     for net_name, kind in (("ffenn", "flex"), ("faann", "abd")):
         index = ahnn.nets["index"].flex if kind == "flex" else ahnn.nets["index"].abd

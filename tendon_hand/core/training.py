@@ -14,6 +14,7 @@ import numpy as np
 from .ahnn import AHNN, KINDS, WEIGHTS_DIR, apply_activations, drive, weights_path
 from .anatomy import DIGITS
 from .errors import SpecError
+from .gainnet import GainNetwork
 from .generalisation import FINGERTIP_MM, Tips, kind_goal, letter_transitions, random_pairs
 from .network import Network, within_band_counts
 from .optimisers import train
@@ -131,9 +132,31 @@ def train_digit_net(models, digit, kind, *, mode="adam", seed=0, hidden=None,
 # -- evaluation ---------------------------------------------------------------------------------
 
 
-def _band_counts(net, X, D):
-    n1, n3, n5 = within_band_counts(net, X, D, bands=(0.01, 0.03, 0.05)).values()
+def _band_counts(net, X, D, model=None, tendons=None):
+    """Patterns within +-1/3/5 % of the desired output. A gain-form network (``model`` and the
+    network's ``tendons`` given) is measured on its clipped outputs, its inputs rebuilt
+    from the patterns' postures (:func:`pattern_outputs`)."""
+    if isinstance(net, GainNetwork):
+        err = np.abs(pattern_outputs(net, model, tendons, X) - D).max(axis=1, initial=0.0)
+        n1, n3, n5 = (int(np.count_nonzero(err <= b)) for b in (0.01, 0.03, 0.05))
+    else:
+        n1, n3, n5 = within_band_counts(net, X, D, bands=(0.01, 0.03, 0.05)).values()
     return {"n": len(X), "within_1": int(n1), "within_3": int(n3), "within_5": int(n5)}
+
+
+def pattern_outputs(net, model, tendons, X):
+    """Activations (P, k) of ``net`` for thesis-encoded patterns X (goal, current lengths of
+    the network's ``tendons``; the digit's other tendons at rest, as the cases have them)."""
+    if not isinstance(net, GainNetwork):
+        return np.clip(np.array([net.forward(x) for x in X]).reshape(len(X), -1), 0.0, 1.0)
+    k = len(tendons)
+    rows = [model.tendon_index(t) for t in tendons]
+    G = np.array([model.lengths(model.pose(_full_lengths(model, tendons, x[:k]))) for x in X])
+    C = np.array([model.lengths(model.pose(_full_lengths(model, tendons, x[k:]))) for x in X])
+    if not len(X):
+        return np.zeros((0, k))
+    return np.clip(net.forward_batch(np.concatenate([G, C], axis=1), G[:, rows] - C[:, rows]),
+                   0.0, 1.0)
 
 
 def _add(a, b):
@@ -155,7 +178,8 @@ def closed_loop(models, skeleton, digit, net, tendons, ps):
     for x in ps.X[ps.heldout]:
         goal = model.pose(_full_lengths(model, tendons, x[:k]))
         start = model.pose(_full_lengths(model, tendons, x[k:]))
-        end = apply_activations(model, start, tendons, np.clip(net.forward(x), 0, 1))
+        end = apply_activations(model, start, tendons, pattern_outputs(net, model, tendons,
+                                                                        x[None])[0])
         tip_err.append(float(np.linalg.norm(tips(end) - tips(goal))))
         joint_err.append(float(np.max(np.abs(end - goal))))
     return np.array(tip_err), np.array(joint_err)
@@ -218,9 +242,9 @@ def leave_one_case_out(models, digit, kind, ps, *, seed=0, cases=None, max_secon
     return total
 
 
-def evaluate(models, skeleton, weights_dir=WEIGHTS_DIR, patterns_dir=PATTERNS_DIR,
+def evaluate(models, skeleton, weights_dir=None, patterns_dir=PATTERNS_DIR,
              random_n=40, seed=1, one_network=False, *, hand=None, database=None,
-             pairs_n=None, loco=False, loco_seconds=None, log=None):
+             pairs_n=None, loco=False, loco_seconds=None, log=None, form=None):
     """All figures of the evaluation, keyed by network (see docs/networks.md).
 
     ``one_network``: every finger uses the index finger's networks (the thesis's reuse); the
@@ -231,11 +255,12 @@ def evaluate(models, skeleton, weights_dir=WEIGHTS_DIR, patterns_dir=PATTERNS_DI
     digit together: under "transitions" per digit, and in each network's ``per_digit``), and
     under "transitions_heldout_texts" those of the held-out texts that no training text has
     (``coverage.heldout_transitions``);
-    ``loco``: leave-one-case-out accuracy (trains a network per case: minutes). Under
-    "random_pairs_digit", per digit, random pairs driven by both networks toward the whole
-    goal.
+    ``loco``: leave-one-case-out accuracy (trains a thesis-form network per case: minutes).
+    Under "random_pairs_digit", per digit, random pairs driven by both networks toward the
+    whole goal. ``form``: the networks' form ("gain" or "thesis", ``AHNN.load``); reported
+    under "form".
     """
-    ahnn = AHNN.load(weights_dir, one_network=one_network)
+    ahnn = AHNN.load(weights_dir, one_network=one_network, form=form)
     pairs_n = 6 * random_n if pairs_n is None else pairs_n
     transitions = None
     if hand is not None and database is not None:
@@ -248,7 +273,7 @@ def evaluate(models, skeleton, weights_dir=WEIGHTS_DIR, patterns_dir=PATTERNS_DI
         heldout_texts = letter_transitions(
             ahnn, hand, poses, [p for p in heldout_transitions() if set(p) <= set(poses)],
             skeleton=skeleton)
-    report = {}
+    report = {"form": ahnn.form}
     for net_name in NETS:
         digits = ("thumb",) if net_name.startswith("thumb") else tuple(
             d for d in models if d != "thumb")
@@ -264,9 +289,12 @@ def evaluate(models, skeleton, weights_dir=WEIGHTS_DIR, patterns_dir=PATTERNS_DI
             nets = ahnn.nets[digit]
             net, tendons = (nets.flex, nets.flex_tendons) if kind == "flex" else (
                 nets.abd, nets.abd_tendons)
-            counts = {"train": _band_counts(net, ps.X[ps.train], ps.D[ps.train]),
-                      "thesis_test": _band_counts(net, ps.X, ps.D),
-                      "heldout": _band_counts(net, ps.X[ps.heldout], ps.D[ps.heldout])}
+            model = models[digit]
+            counts = {"train": _band_counts(net, ps.X[ps.train], ps.D[ps.train], model,
+                                            tendons),
+                      "thesis_test": _band_counts(net, ps.X, ps.D, model, tendons),
+                      "heldout": _band_counts(net, ps.X[ps.heldout], ps.D[ps.heldout], model,
+                                              tendons)}
             for key, value in counts.items():
                 entry[key] = _add(entry[key], value)
             t, j = closed_loop(models, skeleton, digit, net, tendons, ps)

@@ -1,9 +1,11 @@
 """Weight files: one trained :class:`~.network.Network` in an .npz file with its metadata.
 
 A weight file holds the arrays V and W and ``metadata``, one JSON string: the format's name
-and ``FORMAT_VERSION``, the architecture [n_in, n_hidden, n_out], the bias, when it was
-written, and what the caller adds (seed, the training data's hash, the training run's
-figures). :func:`load_weights` checks all of it and names the file in every error.
+and ``FORMAT_VERSION``, the network's form ("thesis": a :class:`~.network.Network`; "gain": a
+:class:`~.gainnet.GainNetwork`, whose W is 3-D; files without the key are "thesis"), the
+architecture [n_in, n_hidden, n_out], the bias, when it was written, and what the caller adds
+(seed, the training data's hash, the training run's figures). :func:`load_weights` checks
+all of it and names the file in every error.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import SpecError
+from .gainnet import GainNetwork
 from .network import Network
 
 __all__ = ["FORMAT_NAME", "FORMAT_VERSION", "data_hash", "load_weights", "save_weights"]
@@ -55,10 +58,12 @@ def save_weights(path, net, metadata=None):
     into place, so a failed write never leaves a half file. Returns the full metadata dict.
     """
     path = Path(path)
-    meta = {"seed": net.seed, "data_hash": None, "training_mode": None, "cycles": None,
-            "final_E": None}
+    gain = isinstance(net, GainNetwork)
+    meta = {"seed": None if gain else net.seed, "data_hash": None, "training_mode": None,
+            "cycles": None, "final_E": None}
     meta.update(metadata or {})
-    for key, value in (("architecture", list(net.shape)), ("bias", net.bias)):
+    for key, value in (("architecture", list(net.shape)), ("bias", True if gain else net.bias),
+                       ("form", "gain" if gain else "thesis")):
         if key in meta and meta[key] != value:
             raise ValueError(f"metadata {key}={meta[key]!r} contradicts the network ({value!r})")
         meta[key] = value
@@ -78,9 +83,10 @@ def save_weights(path, net, metadata=None):
     return json.loads(text)
 
 
-# Everything np.load / NpzFile member access raises for a file that is not a valid npz.
-_LOAD_ERRORS = (OSError, ValueError, EOFError, KeyError, MemoryError, zipfile.BadZipFile,
-                zlib.error)
+# Everything np.load / NpzFile member access raises for a file that is not a valid npz
+# (NotImplementedError: a damaged header sets a flag zipfile does not read, e.g. bit 5).
+_LOAD_ERRORS = (OSError, ValueError, EOFError, KeyError, MemoryError, NotImplementedError,
+                zipfile.BadZipFile, zlib.error)
 
 
 def load_weights(path, expect_shape=None):
@@ -107,7 +113,11 @@ def load_weights(path, expect_shape=None):
     meta = _read_metadata(path, arrays["metadata"])
     n_in, n_hidden, n_out = meta["architecture"]
     bias = meta["bias"]
-    expected = {"V": (n_hidden, n_in + bias), "W": (n_out, n_hidden + bias)}
+    gain = meta.get("form", "thesis") == "gain"
+    if gain and not bias:
+        raise SpecError(path, "a gain-form network has bias weights", field="metadata")
+    expected = {"V": (n_hidden, n_in + bias),
+                "W": (n_out, n_out, n_hidden + 1) if gain else (n_out, n_hidden + bias)}
     weights = {}
     for name, shape in expected.items():
         A = arrays[name]
@@ -125,6 +135,8 @@ def load_weights(path, expect_shape=None):
     if expect_shape is not None and tuple(expect_shape) != (n_in, n_hidden, n_out):
         raise SpecError(path, f"network shape {(n_in, n_hidden, n_out)} does not match the "
                         f"expected {tuple(expect_shape)}", field="architecture")
+    if gain:
+        return GainNetwork(weights["V"], weights["W"]), meta
     net = Network.from_weights(weights["V"], weights["W"], bias=bias, seed=meta.get("seed"))
     return net, meta
 
@@ -147,6 +159,9 @@ def _read_metadata(path, arr):
             and all(type(n) is int and n >= 1 for n in arch)):
         raise SpecError(path, f"architecture must be [n_in, n_hidden, n_out] of positive "
                         f"integers, got {arch!r}", field="metadata")
+    if meta.get("form", "thesis") not in ("thesis", "gain"):
+        raise SpecError(path, f"form must be thesis or gain, got {meta.get('form')!r}",
+                        field="metadata")
     if not isinstance(meta.get("bias"), bool):
         raise SpecError(path, f"bias must be true or false, got {meta.get('bias')!r}",
                         field="metadata")

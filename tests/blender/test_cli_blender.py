@@ -206,12 +206,15 @@ def test_ctrl_c_stops_signing_and_leaves_no_output(tmp_path):
     import signal
 
     env = dict(os.environ, PYTHONPATH=str(REPO))
+    # Long enough that planning is still going when the signal comes, on a busy machine
+    # too (35 letters plan in a fraction of a second).
+    text = " ".join(["the quick brown fox jumps over the lazy dog"] * 12)
     process = subprocess.Popen(
-        [sys.executable, "-m", "tendon_hand", "sign", "the quick brown fox jumps over the lazy "
-         "dog", "--out", "fox.blend", "--landmarks", "fox.json"], cwd=tmp_path, env=env,
+        [sys.executable, "-m", "tendon_hand", "sign", text, "--out", "fox.blend",
+         "--landmarks", "fox.json"], cwd=tmp_path, env=env,
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     for line in process.stderr:  # not a terminal: progress comes as a line per tenth
-        if "planning 10%" in line:
+        if "planning 0%" in line:
             process.send_signal(signal.SIGINT)
             break
     _out, err = process.communicate(timeout=120)

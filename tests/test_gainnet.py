@@ -1,0 +1,136 @@
+"""The gain-form networks: zero at the goal, training by variable projection, weight files."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from tendon_hand.core import coverage as cov
+from tendon_hand.core.ahnn import AHNN, KINDS, weights_dir, weights_path
+from tendon_hand.core.anatomy import DIGITS, tendons
+from tendon_hand.core.errors import SpecError
+from tendon_hand.core.gainnet import GainNetwork, error, fit
+from tendon_hand.core.gaintraining import Features, digit_ahnn, train_digit
+from tendon_hand.core.generalisation import random_postures
+from tendon_hand.core.network import Network
+from tendon_hand.core.solver import Hand
+from tendon_hand.core.spec import default_spec
+from tendon_hand.core.weights import load_weights, save_weights
+
+HAND = Hand(default_spec())
+
+
+def random_net(seed, n_in=14, hidden=6, k=5):
+    rng = np.random.default_rng(seed)
+    return GainNetwork(rng.normal(size=(hidden, n_in + 1)), rng.normal(size=(k, k, hidden + 1)))
+
+
+@settings(max_examples=30)
+@given(st.integers(0, 10_000))
+def test_the_output_is_zero_at_the_goal_whatever_the_weights(seed):
+    net = random_net(seed)
+    x = np.random.default_rng(seed).uniform(0, 1, 14)
+    assert not net.forward(x, np.zeros(5)).any()
+
+
+def test_one_forward_is_the_clipped_batch_forward():
+    net = random_net(1)
+    rng = np.random.default_rng(2)
+    X, Delta = rng.uniform(0, 1, (20, 14)), rng.uniform(-0.5, 0.5, (20, 5))
+    batch = np.clip(net.forward_batch(X, Delta), 0, 1)
+    assert 0 < np.count_nonzero(batch) < batch.size  # some pulls, some clipped to 0
+    for x, d, want in zip(X, Delta, batch, strict=True):
+        np.testing.assert_allclose(net.forward(x, d), want, atol=1e-12)
+
+
+def test_variable_projection_recovers_a_gain_network():
+    """Targets made by a gain network of the same size are fitted closely."""
+    teacher = random_net(3, n_in=6, hidden=4, k=3)
+    rng = np.random.default_rng(4)
+    X, Delta = rng.uniform(0, 1, (400, 6)), rng.uniform(-1, 1, (400, 3))
+    T = teacher.forward_batch(X, Delta)
+    net = GainNetwork.initial(6, 4, 3, seed=5)
+    before = error(GainNetwork(net.V, rng.normal(size=net.W.shape)), X, Delta, T)
+    e, epochs = fit(net, X, Delta, T, epochs=2000, lr=0.05, lr_final=0.001)
+    assert epochs == 2000
+    assert e == pytest.approx(error(net, X, Delta, T))
+    assert e < 1e-5 * before
+
+
+def test_weight_files_keep_the_form(tmp_path):
+    net = random_net(6)
+    path = tmp_path / "index_flex.npz"
+    meta = save_weights(path, net, {"digit": "index"})
+    assert meta["form"] == "gain" and meta["architecture"] == [14, 6, 5]
+    back, meta = load_weights(path)
+    assert isinstance(back, GainNetwork) and meta["digit"] == "index"
+    np.testing.assert_array_equal(back.V, net.V)
+    np.testing.assert_array_equal(back.W, net.W)
+    save_weights(tmp_path / "t.npz", Network(10, 3, 5))
+    assert load_weights(tmp_path / "t.npz")[1]["form"] == "thesis"
+
+
+def test_a_weights_folder_of_the_other_form_is_refused(tmp_path):
+    with pytest.raises(SpecError, match="thesis-form network where gain-form"):
+        AHNN.load(weights_dir("thesis"), form="gain")
+    for digit in DIGITS:
+        for kind, k in zip(KINDS, (5, 2), strict=True):
+            save_weights(weights_path(digit, kind, tmp_path),
+                         GainNetwork.initial(2 * len(tendons(digit)), 3, k))
+    assert AHNN.load(tmp_path).form == "gain"
+    save_weights(weights_path("ring", "abd", tmp_path), GainNetwork.initial(10, 3, 2))
+    with pytest.raises(SpecError, match="ring_abd.npz.*does not fit"):
+        AHNN.load(tmp_path)
+
+
+def test_dagger_rounds_train_on_the_states_the_networks_reach():
+    model = HAND.models["middle"]
+    rng = np.random.default_rng(7)
+    pairs = cov.Pairs(random_postures(model, rng, 40), random_postures(model, rng, 40),
+                      [100] * 40)
+    lines = []
+    nets, metas = train_digit(model, pairs, heldout_share=0.2, seed=1, epochs=60,
+                              rounds=1, log=lines.append)
+    runs = metas["flex"]["runs"]
+    assert len(runs) == 2 and runs[1]["patterns"] > runs[0]["patterns"]
+    assert "round 1" in lines[-1]
+    # The trained networks move the digit toward its goals from the held-out pairs' starts.
+    ahnn = digit_ahnn(model, nets)
+    train = cov.heldout_draw(np.asarray(pairs.sources), 0.2, 1)
+    closer = 0
+    for i in np.flatnonzero(~train):
+        q = ahnn.step(model, pairs.starts[i], pairs.goals[i])
+        closer += np.abs(q - pairs.goals[i]).sum() < np.abs(pairs.starts[i] - pairs.goals[i]).sum()
+    assert closer >= 6  # of 8
+
+
+def test_features_are_all_lengths_and_the_networks_length_change():
+    model = HAND.models["thumb"]
+    f = Features(model)
+    q, goal = np.zeros(5), model.clamp(model.hi)
+    x, delta = f("abd", q, goal)
+    assert x.shape == (16,) and delta.shape == (2,)
+    np.testing.assert_allclose(x[:8], model.lengths(goal))
+    rows = [model.tendon_index(t) for t in ("APL", "AP")]
+    np.testing.assert_allclose(delta, model.lengths(goal)[rows] - model.lengths(q)[rows])
+
+
+def test_cli_refuses_the_thesis_forms_options_for_the_gain_form(capsys):
+    from tendon_hand.cli import main
+
+    assert main(["train", "--form", "gain", "--kind", "flex"]) == 2
+    assert "--kind, --coverage, --mode and --hidden go with --form thesis" in \
+        capsys.readouterr().err
+
+
+def test_evaluate_reports_the_form_it_measured(capsys):
+    import json
+
+    from tendon_hand.cli import main
+
+    for form in ("thesis", "gain"):
+        assert main(["evaluate", "--json", "--form", form, "--no-transitions",
+                     "--random-starts", "1"]) == 0
+        report = json.loads(capsys.readouterr().out)
+        assert report["form"] == form
+        assert report["ffenn"]["heldout"]["n"] == 3600
