@@ -23,7 +23,7 @@ from tendon_hand.core.tendons import hand_models  # noqa: E402
 
 def main():
     models = hand_models(default_spec())
-    ahnn = AHNN.load()
+    ahnn = AHNN.load(form="thesis")
     now = {d: models[d].lengths(posture_angles(models[d], "OPEN")) for d in DIGITS}
     goal = {d: models[d].lengths(posture_angles(models[d], "CLOSE")) for d in DIGITS}
     columns = {d: [[models[d].tendon_index(t) for t in names]
