@@ -107,10 +107,12 @@ def _cmd_train(args):
 
 def _train_gain(args):
     """The gain-form networks of each digit (``core.gaintraining``), both kinds together."""
-    if args.kind or args.coverage or args.mode != "adam" or args.hidden:
-        raise InputError("--kind, --coverage, --mode and --hidden go with --form thesis "
-                         "(the gain form trains both networks of a digit on the coverage "
-                         "pairs; docs/networks.md)")
+    if args.kind or args.coverage or args.mode != "adam" or args.hidden or args.patterns_dir:
+        raise InputError("--kind, --coverage, --mode, --hidden and --patterns-dir go with "
+                         "--form thesis (the gain form trains both networks of a digit on "
+                         "the coverage pairs; docs/networks.md)")
+    if args.seeds != [0, 1, 2] or args.lengths != "ours":
+        raise InputError("--seeds and --lengths go with --thesis")
     from pathlib import Path
 
     from .core.ahnn import KINDS, weights_dir, weights_path
@@ -163,7 +165,7 @@ def _train_thesis(args):
                              ("--digit", args.digit), ("--seed", args.seed != 0),
                              ("--weights-dir", args.weights_dir),
                              ("--patterns-dir", args.patterns_dir),
-                             ("--coverage", args.coverage)))
+                             ("--coverage", args.coverage), ("--form", args.form)))
     train_thesis(hand_models(_spec(args)), seeds=args.seeds, lengths=args.lengths,
                  max_seconds=args.max_seconds or 120.0, nets=_THESIS_NETS[args.kind],
                  directory=_runs_dir(args))
@@ -176,7 +178,7 @@ def _evaluate_thesis(args):
 
     _thesis_conflicts(args, (("--weights-dir", args.weights_dir),
                              ("--patterns-dir", args.patterns_dir),
-                             ("--one-network", args.one_network)))
+                             ("--one-network", args.one_network), ("--form", args.form)))
     report = evaluate_thesis(hand_models(_spec(args)), _runs_dir(args))
     if args.json:
         print(json.dumps(report, indent=1))
@@ -406,7 +408,8 @@ def build_parser():
                                 "not fit all 25 cases: docs/networks.md)")
             p.add_argument("--max-seconds", type=_positive, default=None,
                            help="time limit per network (default: until its target E, "
-                                "docs/networks.md; with --thesis 120 s)")
+                                "docs/networks.md; with --thesis 120 s; with --form gain "
+                                "per training, of which there are three per network)")
             p.add_argument("--digit", choices=DIGITS, help="only this digit")
             p.add_argument("--kind", choices=("flex", "abd"), help="only this network kind")
             p.add_argument("--coverage", choices=("add", "only"), default=None,

@@ -119,8 +119,8 @@ def test_cli_refuses_the_thesis_forms_options_for_the_gain_form(capsys):
     from tendon_hand.cli import main
 
     assert main(["train", "--form", "gain", "--kind", "flex"]) == 2
-    assert "--kind, --coverage, --mode and --hidden go with --form thesis" in \
-        capsys.readouterr().err
+    assert "--kind, --coverage, --mode, --hidden and --patterns-dir go with --form thesis" \
+        in capsys.readouterr().err
 
 
 def test_evaluate_reports_the_form_it_measured(capsys):
@@ -134,3 +134,34 @@ def test_evaluate_reports_the_form_it_measured(capsys):
         report = json.loads(capsys.readouterr().out)
         assert report["form"] == form
         assert report["ffenn"]["heldout"]["n"] == 3600
+
+
+def test_assigned_weights_refresh_the_forward_pass_and_the_stamp():
+    net = random_net(8)
+    x, d = np.random.default_rng(9).uniform(0, 1, 14), np.full(5, 0.2)
+    stamp = net.stamp
+    with pytest.raises(ValueError):
+        net.V[0, 0] += 1.0  # read-only: a change in place would bypass the refresh
+    net.W = 0.5 * net.W
+    assert net.stamp is not stamp
+    np.testing.assert_allclose(net.forward(x, d), np.clip(net.forward_batch(x[None], d[None])[0],
+                                                          0, 1), atol=1e-12)
+    ahnn = digit_ahnn(HAND.models["index"], {"flex": GainNetwork.initial(14, 3, 5),
+                                             "abd": GainNetwork.initial(14, 3, 2)})
+    model, q, goal = HAND.models["index"], np.zeros(4), np.array([30.0, 40, 20, 0])
+    before = ahnn.activations(model, q, goal)
+    ahnn.nets["index"].flex.W = -np.ones((5, 5, 4))  # every length shortens: pulls
+    assert ahnn.activations(model, q, goal) != before  # not the remembered answer
+
+
+def test_unknown_forms_and_thesis_options_are_refused(capsys):
+    from tendon_hand.cli import main
+    from tendon_hand.core.errors import InputError
+
+    with pytest.raises(InputError, match="gain, thesis"):
+        AHNN.load(weights_dir("thesis"), form="Gain")
+    for argv in (["train", "--thesis", "--form", "gain"],
+                 ["evaluate", "--thesis", "--form", "gain"],
+                 ["train", "--form", "gain", "--seeds", "4"]):
+        assert main(argv) == 2, argv
+        assert "--form" in capsys.readouterr().err or "--seeds" in argv

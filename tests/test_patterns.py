@@ -185,3 +185,13 @@ def test_cli_trains_the_thesis_architecture_on_request(tmp_path, capsys):
     with pytest.raises(SystemExit):
         main(["train", "--hidden", "0"])
     assert "--hidden: must be at least 1, got 0" in capsys.readouterr().err
+
+
+def test_a_target_on_the_slack_side_adds_no_payout():
+    model = MODELS["middle"]
+    adducted = posture_angles(model, "ADDUCT")
+    # The DI is slack at ADDUCT; a DI target of 1 (any posture on the adducted side or the
+    # midline) asks for no pull, a target past the midline for the PI's payout and the pull.
+    assert activation_of(model, adducted, "DI", 1.0) == 0.0
+    assert activation_of(model, adducted, "DI", 0.9) == pytest.approx(1.0)  # 1 + 0.1, capped
+    assert activation_of(model, posture_angles(model, "OPEN"), "DI", 0.9) == pytest.approx(0.1)

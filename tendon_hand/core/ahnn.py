@@ -149,7 +149,8 @@ class AHNN:
         The thumb's networks have the fingers' shapes (10-n-5 and 4-5-2), so one stack per
         kind serves the hand. With each stack the rows of its input matrix as indices into
         the hand's lengths laid end to end (all goals, then all current lengths, digit by
-        digit): one gather builds the input. Empty when the shapes differ.
+        digit): one gather builds the input. Empty when the shapes differ and for gain-form
+        networks (``GainNetwork`` has no stacked forward: their ten forwards run one by one).
         """
         if self._stacks is None:
             offsets = np.cumsum([0] + [len(tendons(d)) for d in DIGITS])
@@ -199,6 +200,8 @@ class AHNN:
         """
         from .errors import SpecError
 
+        if form is not None:
+            weights_dir(form)  # an unknown form is an InputError naming the forms
         if directory is None:
             directory = weights_dir(DEFAULT_FORM if form is None else form)
         nets = {}

@@ -29,11 +29,18 @@ import time
 
 import numpy as np
 
-RIDGE = 1e-6  # Tikhonov weight of the W solve: keeps it well posed where a gain is unused
+# Tikhonov weight of the W solve, relative to the mean diagonal of the normal equations when
+# that is above 1: keeps the solve well posed where a gain is unused.
+RIDGE = 1e-6
 
 
 class GainNetwork:
-    """One digit's gain-form network (see the module's text). ``V``, ``W``: arrays as above."""
+    """One digit's gain-form network (see the module's text).
+
+    ``V`` and ``W`` are read-only arrays; change the weights by assigning new arrays
+    (``net.W = ...``) or with :meth:`set_weights`, which also refresh the forward pass's
+    arrays and ``stamp``.
+    """
 
     def __init__(self, V, W):
         self.set_weights(V, W)
@@ -42,13 +49,30 @@ class GainNetwork:
         V, W = np.array(V, dtype=float), np.array(W, dtype=float)
         if W.ndim != 3 or W.shape[0] != W.shape[1] or V.ndim != 2 or V.shape[0] + 1 != W.shape[2]:
             raise ValueError(f"V {V.shape} and W {W.shape} do not fit a gain network")
-        self.V, self.W = V, W
+        V.flags.writeable = W.flags.writeable = False
+        self._V, self._W = V, W
         # The forward pass's pieces, contiguous (one pattern at a time runs on 5-16 numbers,
         # where each numpy call's overhead counts).
         Wf = W.reshape(W.shape[0] * W.shape[1], W.shape[2])
         self._Vx, self._vb = np.ascontiguousarray(V[:, :-1]), V[:, -1].copy()
         self._Wy, self._wb = np.ascontiguousarray(Wf[:, :-1]), Wf[:, -1].copy()
         self.stamp = object()  # changes with the weights (for results remembered by them)
+
+    @property
+    def V(self):
+        return self._V
+
+    @V.setter
+    def V(self, value):
+        self.set_weights(value, self._W)
+
+    @property
+    def W(self):
+        return self._W
+
+    @W.setter
+    def W(self, value):
+        self.set_weights(self._V, value)
 
     @classmethod
     def initial(cls, n_in, n_hidden, n_out, seed=0):
@@ -108,7 +132,7 @@ def fit(net, X, Delta, T, *, epochs=3000, max_seconds=None, lr=0.01, lr_final=2e
     weights. Stops after ``epochs`` or once ``max_seconds`` ran out.
     """
     X, Delta, T = (np.asarray(A, dtype=float) for A in (X, Delta, T))
-    V = net.V.copy()
+    V = np.array(net.V)
     m, v = np.zeros_like(V), np.zeros_like(V)
     Xb = np.concatenate([X, np.ones((len(X), 1))], axis=1)
     deadline = None if max_seconds is None else time.perf_counter() + max_seconds
@@ -122,7 +146,8 @@ def fit(net, X, Delta, T, *, epochs=3000, max_seconds=None, lr=0.01, lr_final=2e
         e = 0.5 * float(np.sum(R * R))
         if e < best[0]:
             best = (e, V.copy(), W)
-        # dE/dy_h = sum_ij R_i delta_j W_ijh (W held at its solve: its own gradient is 0).
+        # dE/dy_h = sum_ij R_i delta_j W_ijh, W held at its solve (whose own gradient is 0
+        # but for the ridge's tiny pull: this follows E plus the ridge term).
         gY = (R[:, :, None] * Delta[:, None, :]).reshape(P, k * k) @ \
             W[:, :, :-1].reshape(k * k, -1)
         g = ((1.0 - Y * Y) * gY).T @ Xb

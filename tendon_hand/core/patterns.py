@@ -71,13 +71,15 @@ def net_for(digit, kind):
 
 def activation_of(model, q, tendon, target, current=None):
     """Activation still needed for ``tendon`` to reach ``target`` from pose ``q``: its length
-    change (from ``current``, default its length at ``q``), and where it is slack first its
-    antagonist's payout back to the midline (the slack rule of ``ahnn``), at most 1: a swing
-    that needs more takes two steps."""
+    change (from ``current``, default its length at ``q``), and where it is slack and must
+    pull past the midline (``target`` < 1) first its antagonist's payout back to the midline
+    (the slack rule of ``ahnn``), at most 1: a swing that needs more takes two steps. (A
+    target of 1 does not say how far toward the midline a slack tendon should go: the cases
+    have none.)"""
     i = model.tendon_index(tendon)
     change = abs(target - (model.length(i, q) if current is None else current))
     other = antagonist(model, tendon)
-    if other is None or not slack(model, q, tendon):
+    if other is None or target >= 1.0 or not slack(model, q, tendon):
         return change
     return min(change + 1.0 - model.length(model.tendon_index(other), q), 1.0)
 
