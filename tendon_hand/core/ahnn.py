@@ -20,6 +20,7 @@ import numpy as np
 
 from .anatomy import DIGITS, FINGERS, tendons
 from .gainnet import GainNetwork
+from .gainnet import inputs as gain_inputs
 from .network import NetworkStack
 from .patterns import NETS, net_for
 from .solver import MEMO_LIMIT, antagonist, cascade, model_memo, slack
@@ -258,7 +259,7 @@ class AHNN:
         for net, names in ((nets.flex, nets.flex_tendons), (nets.abd, nets.abd_tendons)):
             index = _rows(digit, tuple(names))
             if isinstance(net, GainNetwork):
-                y = net.forward(np.concatenate((target, current)), target[index] - current[index])
+                y = net.forward(*gain_inputs(target, current, index))
                 out.update(zip(names, y.tolist(), strict=True))
                 continue
             x = np.concatenate((target[index], current[index]))

@@ -34,6 +34,12 @@ import numpy as np
 RIDGE = 1e-6
 
 
+def inputs(goal, current, rows):
+    """A gain network's (x, delta) from all of a digit's goal and current lengths (1-D for one
+    posture, or one row per posture); ``rows``: the network's tendons among them."""
+    return np.concatenate((goal, current), axis=-1), goal[..., rows] - current[..., rows]
+
+
 class GainNetwork:
     """One digit's gain-form network (see the module's text).
 
@@ -161,4 +167,4 @@ def fit(net, X, Delta, T, *, epochs=3000, max_seconds=None, lr=0.01, lr_final=2e
     return best[0], epoch
 
 
-__all__ = ["GainNetwork", "error", "fit"]
+__all__ = ["GainNetwork", "error", "fit", "inputs"]

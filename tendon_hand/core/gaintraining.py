@@ -19,7 +19,7 @@ import numpy as np
 from .ahnn import AHNN, KINDS, REACHED_DEG, DigitNets
 from .anatomy import tendons
 from .coverage import heldout_draw, network_tendons, teach, teacher_path
-from .gainnet import GainNetwork, error, fit
+from .gainnet import GainNetwork, error, fit, inputs
 from .weights import data_hash
 
 HIDDEN = {"flex": 40, "abd": 10}  # hidden units of the shipped gain networks
@@ -38,9 +38,7 @@ class Features:
                      for k, names in zip(KINDS, network_tendons(model.digit), strict=True)}
 
     def __call__(self, kind, q, goal):
-        lq, lg = self.model.lengths(q), self.model.lengths(goal)
-        rows = self.rows[kind]
-        return np.concatenate([lg, lq]), lg[rows] - lq[rows]
+        return inputs(self.model.lengths(goal), self.model.lengths(q), self.rows[kind])
 
 
 def _labelled(model, features, states, goals):

@@ -15,6 +15,7 @@ from .ahnn import AHNN, KINDS, WEIGHTS_DIR, apply_activations, drive, weights_pa
 from .anatomy import DIGITS
 from .errors import SpecError
 from .gainnet import GainNetwork
+from .gainnet import inputs as gain_inputs
 from .generalisation import FINGERTIP_MM, Tips, kind_goal, letter_transitions, random_pairs
 from .network import Network, within_band_counts
 from .optimisers import train
@@ -155,8 +156,7 @@ def pattern_outputs(net, model, tendons, X):
     C = np.array([model.lengths(model.pose(_full_lengths(model, tendons, x[k:]))) for x in X])
     if not len(X):
         return np.zeros((0, k))
-    return np.clip(net.forward_batch(np.concatenate([G, C], axis=1), G[:, rows] - C[:, rows]),
-                   0.0, 1.0)
+    return np.clip(net.forward_batch(*gain_inputs(G, C, rows)), 0.0, 1.0)
 
 
 def _add(a, b):
