@@ -15,7 +15,7 @@ MODELS = hand_models(default_spec())
 
 def bisected(model, q, tendon, value, monkeypatch):
     with monkeypatch.context() as m:
-        m.setattr(solver, "_stage_crossing", lambda *args: None)
+        m.setattr(solver, "_stage_crossing", lambda *args: (None, 0.0))
         return solver.cascade(model, q, tendon, value)
 
 

@@ -10,6 +10,7 @@ from trained_weights import trained_ahnn
 
 from tendon_hand.core import handshapes as hs
 from tendon_hand.core import signing
+from tendon_hand.core.ahnn import AHNN
 from tendon_hand.core.anatomy import DIGITS, FINGERS
 from tendon_hand.core.commands import WristPose
 from tendon_hand.core.errors import InputError
@@ -165,6 +166,55 @@ def test_inbetweens_are_shares_of_the_network_activations(db, hand, ahnn):
         np.testing.assert_allclose(signing.network_inbetween(ahnn, model, q0, acts, 1.0),
                                    ahnn.step(model, q0, goal), atol=1e-12)
     assert checked >= 3
+
+
+def test_repeated_transitions_are_planned_once_and_alike(db, ahnn, monkeypatch):
+    """A digit's transition is planned once per start, goal, frame count and weights: the
+    repeats of ABABAB get the frames and log of their first time, which are what planning
+    without the memo gives; other weights are planned anew."""
+    planned = []
+    real = signing._digit_plan
+
+    def counting(net, model, *args):
+        planned.append(model.digit)
+        return real(net, model, *args)
+
+    monkeypatch.setattr(signing, "_digit_plan", counting)
+    hand = Hand(default_spec())  # its own models: nothing remembered yet
+    timeline = signing.plan_signing("ABABAB", db, hand, ahnn=ahnn)
+    # rest->A, A->B, B->A, B->rest: four distinct moves of each digit in seven transitions.
+    assert len(timeline.transitions) == 7
+    assert 0 < max(planned.count(d) for d in DIGITS) <= 4
+    pairs = {}
+    for t in timeline.transitions:
+        a, b = timeline.index(t["start"]), timeline.index(t["end"])
+        first, a0, b0 = pairs.setdefault((t["from"], t["to"]), (t, a, b))
+        assert t["digits"] == first["digits"]
+        for d in DIGITS:
+            np.testing.assert_array_equal(timeline.q[d][a:b + 1], timeline.q[d][a0:b0 + 1])
+            np.testing.assert_array_equal(timeline.activations[d][a:b + 1],
+                                          timeline.activations[d][a0:b0 + 1])
+    assert len(pairs) < len(timeline.transitions)
+
+    planned.clear()
+    monkeypatch.setattr(signing, "model_memo", lambda model, name: {})
+    fresh = signing.plan_signing("ABABAB", db, Hand(default_spec()), ahnn=ahnn)
+    assert planned.count("index") == 7
+    for d in DIGITS:
+        np.testing.assert_allclose(fresh.q[d], timeline.q[d], atol=1e-9)
+        np.testing.assert_allclose(fresh.activations[d], timeline.activations[d], atol=1e-12)
+    assert [t["digits"] for t in fresh.transitions] == [t["digits"] for t in timeline.transitions]
+    monkeypatch.undo()
+
+    # Other weights for the index: its moves are planned again, the other digits' are not.
+    nets = dict(ahnn.nets)
+    flex = nets["index"].flex.copy()
+    flex.W = flex.W * 0.5
+    nets["index"] = dataclasses.replace(nets["index"], flex=flex)
+    planned.clear()
+    monkeypatch.setattr(signing, "_digit_plan", counting)
+    signing.plan_signing("ABABAB", db, hand, ahnn=AHNN(nets))
+    assert planned == ["index"] * 4
 
 
 def test_no_frame_snaps_a_digit_across_its_transition(db, hand, ahnn):

@@ -71,23 +71,31 @@ def apply_activations(model, q, tendons, activation):
     return out
 
 
+def _roles(model):
+    """{tendon: (its index, is a flexor, its antagonist or None)} of ``model``."""
+    roles = model_memo(model, "roles")
+    if not roles:
+        for i, name in enumerate(model.tendons):
+            roles[name] = (i, model.defs[i].kind == "flexor", antagonist(model, name))
+    return roles
+
+
 def _apply_activations(model, q, tendons, activation):
     q = np.asarray(q, dtype=float)
+    roles = _roles(model)
     todo = {}
     for tendon, a in zip(tendons, activation, strict=True):
         if a > THRESHOLD:
             todo[tendon] = float(a)
-    kinds = {t: model.defs[model.tendon_index(t)].kind for t in todo}
-    order = [t for t in todo if kinds[t] == "flexor"] + [t for t in todo if kinds[t] != "flexor"]
-    order += [t for t in todo if kinds[t] == "flexor"]  # the retry
+    flexors = [t for t in todo if roles[t][1]]
+    order = flexors + [t for t in todo if not roles[t][1]] + flexors  # flexors retry last
     for tendon in order:
         a = todo[tendon]
         if a <= THRESHOLD:
             continue
-        i = model.tendon_index(tendon)
-        other = antagonist(model, tendon)  # only a tendon with an antagonist goes slack
-        if other is not None and slack(model, q, tendon):
-            j = model.tendon_index(other)
+        i, flexor, other = roles[tendon]
+        if other is not None and slack(model, q, tendon):  # only these go slack
+            j = roles[other][0]
             before = model.length(j, q)
             q = cascade(model, q, other, min(before + a, 1.0))
             a -= model.length(j, q) - before
@@ -95,7 +103,7 @@ def _apply_activations(model, q, tendons, activation):
             if a <= THRESHOLD or slack(model, q, tendon):
                 continue
         before = model.length(i, q)
-        target = before - a if kinds[tendon] == "flexor" else before + a
+        target = before - a if flexor else before + a
         q = cascade(model, q, tendon, min(max(target, 0.0), 1.0))
         todo[tendon] = a - abs(model.length(i, q) - before)
     return q

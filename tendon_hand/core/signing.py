@@ -59,7 +59,13 @@ from .anatomy import DIGITS
 from .errors import InputError
 from .fingerspell import FPS_RANGE, spell
 from .handshapes import SIGNER_TO_WORLD, resolve, wrist_matrix
-from .rotations import slerp, smoothstep
+from .rotations import (
+    matrix_from_quaternion,
+    quaternion_from_matrix,
+    quaternion_slerp,
+    smoothstep,
+)
+from .solver import model_memo
 from .timeline import Timeline
 
 DRIVE_STEPS = 6  # further AHNN steps tried when one step does not reach the goal
@@ -273,24 +279,35 @@ class _Builder:
         n = b - a
         info = {"start": a + self.start_frame, "end": b + self.start_frame, "from": labels[0],
                 "to": labels[1], "digits": {}}
-        # The whole hand's first activations in one go (two stacked forwards).
-        acts = self.ahnn.hand_activations(
-            {d: self.models[d].lengths(q0[d]) for d in DIGITS},
-            {d: self.models[d].lengths(goal[d]) for d in DIGITS})
+        acts = None
+        samples = min(max(SAMPLES[0], n), SAMPLES[1])
         for d in DIGITS:
             model = self.models[d]
-            if np.max(np.abs(np.asarray(q0[d]) - goal[d])) <= EXACT_DEG:
+            start, end = np.asarray(q0[d], float), np.asarray(goal[d], float)
+            if np.max(np.abs(start - end)) <= EXACT_DEG:
                 for i in range(a + 1, b + 1):
                     self.q[d][i] = goal[d]
                 continue
-            segments, report = _digit_plan(self.ahnn, model, np.asarray(q0[d], float),
-                                           np.asarray(goal[d], float), acts[d])
-            info["digits"][d] = report
-            samples = min(max(SAMPLES[0], n), SAMPLES[1])
-            for j, qj in enumerate(_digit_frames(self.ahnn, model, segments, goal[d], n,
-                                                 self.acts[d][a + 1:b + 1], samples),
-                                   start=1):
-                self.q[d][a + j] = qj
+            # A digit's transition is a pure function of its start, goal, frame count and
+            # networks' weights; a text repeats most of them (in 1000 random letters, 931
+            # distinct of 3980), so each is planned once.
+            nets = self.ahnn.nets[d]
+            memo = model_memo(model, "digit_transition")
+            key = (nets.flex.stamp, nets.abd.stamp, start.tobytes(), end.tobytes(), n)
+            found = memo.get(key)
+            if found is None:
+                if acts is None:  # the whole hand's first activations in one go
+                    acts = self.ahnn.hand_activations(
+                        {e: self.models[e].lengths(q0[e]) for e in DIGITS},
+                        {e: self.models[e].lengths(goal[e]) for e in DIGITS})
+                segments, report = _digit_plan(self.ahnn, model, start, end, acts[d])
+                applied = np.zeros((n, len(model.tendons)))
+                frames = _digit_frames(self.ahnn, model, segments, end, n, applied, samples)
+                found = memo[key] = (report, np.array(frames).reshape(n, len(start)), applied)
+            report, frames, applied = found
+            info["digits"][d] = dict(report)
+            self.q[d][a + 1:b + 1] = frames
+            self.acts[d][a + 1:b + 1] = applied
             if n == 0:
                 self.q[d][b] = goal[d]
         moved = info["digits"]
@@ -301,9 +318,12 @@ class _Builder:
     def wrist_blend(self, a, b, rot_a, off_a, rot_b, off_b):
         """Frames a+1 .. b-1 eased from the wrist state at a to the one at b."""
         n = b - a
+        same = np.array_equal(rot_a, rot_b)  # most letters share the wrist's rotation
+        qa, qb = quaternion_from_matrix(rot_a), quaternion_from_matrix(rot_b)
         for j in range(1, n):
             u = smoothstep(j / n)
-            self.rot[a + j] = slerp(rot_a, rot_b, u)
+            self.rot[a + j] = rot_a if same else matrix_from_quaternion(
+                quaternion_slerp(qa, qb, u))
             self.off[a + j] = off_a + u * (off_b - off_a)
 
     def finish(self, letters, markers):

@@ -108,42 +108,44 @@ def _cascade(model, q, tendon, value):
     flexing = value < current
     sign = 1.0 if flexing else -1.0
     pulling = flexing == (d.kind == "flexor")
+    before = (current - value) * sign  # the signed excess at the stage's start (> 0)
     order = list(enumerate(d.cascade))
     if not pulling:
         order.reverse()
+    clamp = model.clamp_list
     for stage_index, stage in order:
         if pulling and _blocked(model, d, stage_index, q):
             continue
         target = _stage_target(model, stage, q, flexing)
         step = [t - a for t, a in zip(target, q, strict=True)]
-
-        def at(s, start=q, step=step):
-            return model.clamp_list([a + s * b for a, b in zip(start, step, strict=True)])
-
-        end = at(1.0)
+        end = clamp([a + 1.0 * b for a, b in zip(q, step, strict=True)])
         beyond = (model.length(i, end) - value) * sign
         if beyond >= 0:
-            q = end  # the whole stage is not enough: go on to the next one
+            q, before = end, beyond  # the whole stage is not enough: go on to the next one
             continue
 
-        def short(s, at=at):  # the tendon still longer than asked (shorter, extending)
+        def at(s, start=q, step=step):
+            return clamp([a + s * b for a, b in zip(start, step, strict=True)])
+
+        def short(s):  # the tendon still longer than asked (shorter, extending)
             return (model.length(i, at(s)) - value) * sign > 0
 
-        before = (model.length(i, q) - value) * sign
-        s = _bisection_result(short, _stage_crossing(model, i, q, step, value, sign,
-                                                     (before, beyond)))
+        s = _bisection_result(short, *_stage_crossing(model, i, q, step, value, sign,
+                                                      (before, beyond)))
         return np.array(at(s))
     return np.array(q)
 
 
 _GRID = 2.0 ** _BISECTIONS
 _NEAR = 4  # grid steps the exact crossing may be off the bisection's answer by rounding
+_ROUNDING = 1e-14  # bound on the rounding of a tendon length (about 1e-16) with a margin
 
 
-def _bisection_result(short, crossing):
+def _bisection_result(short, crossing, slope=0.0):
     """The ``hi`` that ``_BISECTIONS`` halvings of [0, 1] end with, ``short`` being the
     test that keeps the lower half; exactly, and from a few tests when ``crossing`` (the
-    exact point where ``short`` turns false, or None) is known.
+    exact point where ``short`` turns false, or None) is known; none when ``slope`` (of
+    the tendon's signed excess per share of the stage there) says it is well inside a step.
 
     The halvings only visit multiples of 2**-_BISECTIONS (sums of halves are exact in
     floating point), and with one crossing they end at the first such multiple where
@@ -152,7 +154,12 @@ def _bisection_result(short, crossing):
     runs the halvings themselves.
     """
     if crossing is not None:
-        k = min(max(math.ceil(crossing * _GRID), 1), int(_GRID))
+        x = crossing * _GRID
+        k = min(max(math.ceil(x), 1), int(_GRID))
+        # Rounding moves the computed crossing, and the point where the computed ``short``
+        # turns, by at most _ROUNDING / slope: both inside one grid step, k is the answer.
+        if slope > 0.0 and min(k - x, 1.0 - (k - x)) > _ROUNDING / slope * _GRID:
+            return k / _GRID
         for _ in range(_NEAR):
             if k > 1 and not short((k - 1) / _GRID):
                 k -= 1
@@ -187,12 +194,13 @@ def _stage_crossing(model, i, q, step, value, sign, ends):
     flexion-dependent bound (fingers) and where it crosses zero. Between kinks the length is
     a straight line, so the crossing is found exactly, not by bisection. ``ends``: the
     signed excess ``(length - value) * sign`` at s = 0 and at s = 1 (negative there).
-    Returns None unless the length crosses ``value`` once (then the bisection's answer is
-    unambiguous), and for values outside [0, 1], where the clipped length would differ from
-    the straight lines. Only a hint: :func:`_bisection_result` checks it.
+    Returns (s, the slope of the signed excess there, per unit of s); s is None unless the
+    length crosses ``value`` once (then the bisection's answer is unambiguous), and for
+    values outside [0, 1], where the clipped length would differ from the straight lines.
+    Only a hint: :func:`_bisection_result` checks it where rounding could matter.
     """
     if not 0.0 <= value <= 1.0:
-        return None
+        return None, 0.0
     lo, hi = model._lo, model._hi
     inner = []
     for a, b, low, high in zip(q, step, lo, hi, strict=True):
@@ -201,9 +209,10 @@ def _stage_crossing(model, i, q, step, value, sign, ends):
                 s = (bound - a) / b
                 if 0.0 < s < 1.0:
                     inner.append(s)
-    if not model.thumb and (step[0] != 0.0 or step[3] != 0.0):
+    if not model.thumb and (step[3] != 0.0 or (step[0] != 0.0 and q[3] != 0.0)):
         # The abduction's bound shrinks with the MCP's flexion: between the kinks above
         # both are straight lines, so their meeting points (and zero) are roots of lines.
+        # (An abduction of 0 stays 0: the bound never reaches it, 1 - loss * MCP > 0.)
         kinks = [0.0, *sorted(set(inner)), 1.0]
         loss, a_lo, a_hi = model._abduction_loss, lo[3], hi[3]
         mcp, abd = [], []
@@ -229,11 +238,12 @@ def _stage_crossing(model, i, q, step, value, sign, ends):
     while g[k] > 0.0:
         k += 1
     if any(v > 0.0 for v in g[k + 1:]):
-        return None
+        return None, 0.0
     if k == 0:
-        return 0.0
+        return 0.0, 0.0
     a, b = g[k - 1], g[k]
-    return kinks[k - 1] + (kinks[k] - kinks[k - 1]) * a / (a - b)
+    span = kinks[k] - kinks[k - 1]
+    return kinks[k - 1] + span * a / (a - b), (a - b) / span
 
 
 def slack(model, q, tendon):
