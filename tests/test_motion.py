@@ -86,3 +86,17 @@ def test_the_last_phase_a_digit_needed():
     assert motion.last_phase(base) == "drive"
     assert motion.last_phase({**base, "set_lengths": True}) == "lengths"
     assert motion.last_phase(None) is None
+
+
+def test_a_correction_runs_during_the_movement_not_after_it():
+    """A to C, B to N and C to O at 120 fps (shipped networks): the index finger's network
+    step misses, and the further steps or the last resort turn a joint back. Shown after the
+    step, that was a second movement (two, three velocity peaks); run during it, one."""
+    db, _ = load_database()
+    pairs = [("A", "C"), ("B", "N"), ("C", "O")]
+    records = motion.pair_motion(db, Hand(default_spec()), pairs, fps=120.0)
+    index = [r for r in records if r["digit"] == "index"]
+    assert [(r["from"], r["to"]) for r in index] == pairs
+    assert all(r["phase"] in ("drive", "lengths") for r in index)  # a correction ran
+    assert [r["peaks"] for r in index] == [1, 1, 1]
+    assert all(r["stalls"] == 0 for r in index)

@@ -140,32 +140,35 @@ def test_transitions_are_tendon_driven_not_blended(db, hand, ahnn):
 
 
 def test_inbetweens_are_shares_of_the_network_activations(db, hand, ahnn):
-    """An in-between of the network's step is the share of its activations that the frame's
-    logged activations say, and the share grows with the joints' path, not with time."""
+    """An in-between is the share of the network step's activations that the frame's logged
+    activations say, the share growing with the joints' path, not with time, plus the same
+    eased share of the tendon-length change still needed after the step (the further steps'
+    and the last resort's correction, run during the movement)."""
     timeline = signing.plan_signing("BA", db, hand, ahnn=ahnn)
     t = timeline.transitions[1]
     a, b = timeline.index(t["start"]), timeline.index(t["end"])
     n = b - a
-    checked = 0
+    corrected = 0
     for digit, report in t["digits"].items():
         model = hand.models[digit]
         q0, goal = timeline.q[digit][a], timeline.q[digit][b]
         acts = ahnn.activations(model, q0, goal)
-        if smoothstep(1 / n) > report["network_motion_share"]:
-            continue  # the first in-between is past the network's share of the motion
         full = np.array([acts.get(name, 0.0) for name in model.tendons])
         pulled = timeline.activations[digit][a + 1]
         k = int(np.argmax(full))
         share = pulled[k] / full[k]
         assert 0.0 < share < 1.0
         np.testing.assert_allclose(pulled, full * share, atol=1e-12)
-        expected = signing.network_inbetween(ahnn, model, q0, acts, share)
+        stepped = signing.network_inbetween(ahnn, model, q0, acts, share)
+        end = signing.network_inbetween(ahnn, model, q0, acts, 1.0)
+        correction = model.lengths(goal) - model.lengths(end)
+        expected = model.pose(model.lengths(stepped) + smoothstep(1 / n) * correction)
         np.testing.assert_allclose(timeline.q[digit][a + 1], expected, atol=1e-7)
-        checked += 1
-        # The whole activation is one AHNN step.
-        np.testing.assert_allclose(signing.network_inbetween(ahnn, model, q0, acts, 1.0),
-                                   ahnn.step(model, q0, goal), atol=1e-12)
-    assert checked >= 3
+        corrected += not report["network"] and np.abs(correction).max() > 1e-3
+        # The whole activation is one AHNN step; the last frame is the goal.
+        np.testing.assert_allclose(end, ahnn.step(model, q0, goal), atol=1e-12)
+        np.testing.assert_allclose(timeline.activations[digit][b], full, atol=1e-12)
+    assert len(t["digits"]) >= 3 and corrected >= 1
 
 
 def test_repeated_transitions_are_planned_once_and_alike(db, ahnn, monkeypatch):

@@ -18,21 +18,22 @@ frames), resolves each letter's pose (``handshapes.resolve``) and fills every fr
   The networks are approximate, and the letters use shapes beyond their training (contacts,
   placements), so when a digit ends more than ``ahnn.REACHED_DEG`` (0.5 degrees) from the
   goal, further AHNN steps (``ahnn.drive``) follow, kept while each ends closer to the goal;
-  if they do not reach it, the last resort moves every tendon's length together to the
-  goal's, through the pure pose function (``set_lengths`` in the log). (The solver's
+  if they do not reach it, the last resort moves every tendon's length the rest of the way
+  to the goal's, through the pure pose function (``set_lengths`` in the log). (The solver's
   one-tendon moves of ``cases.plan`` finished a transition before: they pulled and released
   the same joints in turn, and a digit moved back and forth; docs/motion.md.)
 
-  Frame ``j`` of ``n`` goes ``smoothstep(j / n)`` of the way through the digit's steps: each
-  step gets its share of the eased progress by its joint change and, inside it, the share
-  ``s`` at which the joints have gone that far along its path (sampled by
-  ``_Segment.measure`` when a frame falls in the step). A cascade moves its stages one after
+  Frame ``j`` of ``n`` is where the first network step's joints have gone
+  ``u = smoothstep(j / n)`` of the way along its path (the share ``s`` of its activations
+  found by sampling the path, ``_Step.measure``: a cascade moves its stages one after
   another, so equal shares of ``s`` stalled a joint and then snapped it across its range;
-  where a step jumps, the frames show a move between its two sides. The last frame of every
-  transition is the next letter's exact pose. ``Timeline.transitions`` records, per
-  transition and digit, which phases ran; ``Timeline.network_reached`` says per transition
-  whether the networks alone reached the goal, ``Timeline.phase_counts`` how every digit's
-  move was made.
+  where a step jumps, the frames show a move between its two sides), with ``u`` of the
+  tendon-length change of the further steps and the last resort added: the correction runs
+  during the movement instead of after it (one after another, a correction that turned a
+  joint back was a second movement). The last frame of every transition is the next
+  letter's exact pose. ``Timeline.transitions`` records, per transition and digit, which
+  phases ran; ``Timeline.network_reached`` says per transition whether the networks alone
+  reached the goal, ``Timeline.phase_counts`` how every digit's move was made.
 * **Wrist.** Between letters the hand frame's rotation is interpolated by quaternion slerp and
   its offset linearly, both with the same smoothstep easing. The second of a doubled letter
   (``LetterTiming.double``) is shown by ``timing.double_letter``: ``slide`` moves the hand
@@ -93,22 +94,16 @@ def network_inbetween(ahnn, model, q, activations, share):
 
 
 @dataclass
-class _Segment:
-    """One tendon-space step of a transition: ``at(s)`` for s in [0, 1]."""
+class _Step:
+    """The network's step of a transition: ``at(s)``, its in-between at share s in [0, 1]."""
 
-    kind: str  # "network", "drive" or "lengths"
     start: np.ndarray
     end: np.ndarray  # joint angles at s = 1
-    weight: float = 0.0  # share of the transition's eased progress
-    activations: dict | None = None
-    values: tuple = ()  # (from, to): all tendon lengths, for "lengths"
+    activations: dict
     nodes: tuple = ()  # (shares, joint angles, path length up to each, jump after each)
 
     def at(self, ahnn, model, s):
-        if self.kind in ("network", "drive"):
-            return network_inbetween(ahnn, model, self.start, self.activations, s)
-        a, b = self.values
-        return model.pose(a + s * (b - a))
+        return network_inbetween(ahnn, model, self.start, self.activations, s)
 
     def measure(self, ahnn, model, samples):
         """Sample the step's joint path at ``samples`` + 1 shares and find its jumps (for
@@ -165,43 +160,40 @@ class _Segment:
 
 
 def _digit_plan(ahnn, model, q0, goal, acts):
-    """The segments taking one digit from ``q0`` to ``goal``, and a report of them.
+    """The network's step from ``q0`` toward ``goal`` (a ``_Step``), and the report of how
+    the digit reaches the goal: by that step; by further network steps (``ahnn.drive``,
+    kept while each ends closer); or with the last resort, every tendon's length moved to
+    the goal's (the pure pose function). ``_digit_frames`` adds what the further steps and
+    the last resort change to the step as it goes.
 
     ``acts``: the AHNN's activations from ``q0`` toward ``goal`` (``AHNN.activations``).
     """
     q = network_inbetween(ahnn, model, q0, acts, 1.0)
-    segments = [_Segment("network", q0, q, activations=acts)]
+    step = _Step(q0, q, acts)
     error = float(np.max(np.abs(q - goal)))
     report = {"network": error <= REACHED_DEG, "error_deg": error, "drive_steps": 0,
               "set_lengths": False}
+    travel = [float(np.linalg.norm(q - q0))]  # each phase's joint change, end to end
     if not report["network"]:
         path, reached = drive(ahnn, model, q, goal, max_steps=DRIVE_STEPS)
         if not reached:
             path = _closer_steps(q, path, goal)
         for new in path:
-            segments.append(_Segment("drive", q, new,
-                                     activations=ahnn.activations(model, q, goal)))
+            travel.append(float(np.linalg.norm(new - q)))
             q = new
         report["drive_steps"] = len(path)
-        if not reached:
-            q = _lengths_segment(model, q, goal, segments, report)
-    # The transition's eased progress is spent on the segments in proportion to each one's
-    # joint change (end to end: measuring every path cost a quarter of the planning), and
-    # inside a segment along its path (_Segment.point: a cascade moves its stages one after
-    # another, so equal shares of a pull stalled a joint and then snapped it across its range
-    # in a frame).
-    travel = np.array([float(np.linalg.norm(seg.end - seg.start)) for seg in segments])
-    total = travel.sum()
-    for seg, t in zip(segments, travel, strict=True):
-        seg.weight = t / total if total > 0.0 else 1.0 / len(segments)
-    report["network_motion_share"] = segments[0].weight
-    return segments, report
+        if not reached and np.max(np.abs(q - goal)) > EXACT_DEG:
+            report["set_lengths"] = True
+            travel.append(float(np.linalg.norm(goal - q)))
+    total = sum(travel)
+    report["network_motion_share"] = travel[0] / total if total > 0.0 else 1.0
+    return step, report
 
 
 def _closer_steps(q, path, goal):
     """The leading steps of ``path`` (from ``q``) each of which ends closer to ``goal`` (in
     all joints together: a step that swings one joint past the goal while another creeps
-    on is not kept, so steps that see-saw are not shown)."""
+    on is not kept, so steps that see-saw do not count as the networks' progress)."""
     kept, error = [], float(np.linalg.norm(q - goal))
     for new in path:
         e = float(np.linalg.norm(new - goal))
@@ -212,36 +204,34 @@ def _closer_steps(q, path, goal):
     return kept
 
 
-def _lengths_segment(model, q, goal, segments, report):
-    """Append the last resort: every tendon's length moved together from ``q``'s to the
-    goal's (the pure pose function); returns the goal."""
-    if np.max(np.abs(q - goal)) > EXACT_DEG:
-        end = np.asarray(goal, dtype=float)
-        segments.append(_Segment("lengths", q, end, values=(model.lengths(q), model.lengths(end))))
-        report["set_lengths"] = True
-        q = end
-    return q
-
-
-def _digit_frames(ahnn, model, segments, goal, n, acts_out=None, samples=SAMPLES[0]):
+def _digit_frames(ahnn, model, step, goal, n, acts_out=None, samples=SAMPLES[0]):
     """Joint angles of frames 1..n of a transition (frame n is ``goal`` exactly).
 
-    ``acts_out`` (n, n_tendons), when given, receives per frame the network activations
-    being applied: the activations of the network or drive step in progress times the
-    share of it applied so far, zero while the lengths are set (frame n: the last step's,
-    in full when it is a network step).
+    The network's step paces the transition: frame j is where its joints have gone
+    u = smoothstep(j / n) of its joint path (``_Step.point``: a cascade moves its stages
+    one after another, so equal shares of a pull stalled a joint and then snapped it across
+    its range in a frame). The rest of the way to the goal, the tendon-length changes of the
+    further network steps and of the last resort (together ``lengths(goal)`` minus the
+    lengths where the step ends), is added u of the way at the same frame: the correction
+    runs during the movement instead of as a second movement after it (shown one after
+    another, a correction that turned a joint back made a second velocity peak;
+    docs/motion.md).
+
+    ``acts_out`` (n, n_tendons), when given, receives per frame the network step's
+    activations times the share of it applied so far (frame n: in full); the correction is
+    in the tendon values, not in the activations.
     """
-    bounds = np.cumsum([0.0] + [seg.weight for seg in segments])
+    correction = model.lengths(goal) - model.lengths(step.end)
     out = []
     for j in range(1, n + 1):
-        u = 1.0 if j == n else smoothstep(j / n)
-        k = min(int(np.searchsorted(bounds, u, side="right")) - 1, len(segments) - 1)
-        seg = segments[k]
-        r = min(max((u - bounds[k]) / seg.weight if seg.weight > 0.0 else 1.0, 0.0), 1.0)
-        q, s = ((np.array(goal, dtype=float), 1.0) if j == n
-                else seg.point(ahnn, model, r, samples))
-        if acts_out is not None and seg.activations is not None:
-            acts_out[j - 1] = [seg.activations.get(t, 0.0) * s for t in model.tendons]
+        if j == n:
+            q, s = np.array(goal, dtype=float), 1.0
+        else:
+            u = smoothstep(j / n)
+            q, s = step.point(ahnn, model, u, samples)
+            q = model.pose(model.lengths(q) + u * correction)
+        if acts_out is not None:
+            acts_out[j - 1] = [step.activations.get(t, 0.0) * s for t in model.tendons]
         out.append(q)
     return out
 
@@ -300,9 +290,9 @@ class _Builder:
                     acts = self.ahnn.hand_activations(
                         {e: self.models[e].lengths(q0[e]) for e in DIGITS},
                         {e: self.models[e].lengths(goal[e]) for e in DIGITS})
-                segments, report = _digit_plan(self.ahnn, model, start, end, acts[d])
+                step, report = _digit_plan(self.ahnn, model, start, end, acts[d])
                 applied = np.zeros((n, len(model.tendons)))
-                frames = _digit_frames(self.ahnn, model, segments, end, n, applied, samples)
+                frames = _digit_frames(self.ahnn, model, step, end, n, applied, samples)
                 found = memo[key] = (report, np.array(frames).reshape(n, len(start)), applied)
             report, frames, applied = found
             info["digits"][d] = dict(report)

@@ -38,12 +38,11 @@ class Timeline:
         None for the hand's starting pose), "network_reached" (True / False; None when no
         digit had to move) and "digits": {digit: {"network": reached alone, "error_deg":
         after the network's step, "network_motion_share" (the network step's share of the
-        digit's joint path, and so of the transition's eased progress), "drive_steps" (the
-        further network steps shown), "set_lengths" (the last resort ran)}} for the digits
-        that moved
-    activations : {digit: ndarray (n_frames, n_tendons)}, per frame the network activations
-        being applied (the step in progress times its applied share; zero in holds and
-        while the lengths are set), ``anatomy.tendons`` order
+        digit's joint change, phase by phase end to end), "drive_steps" (the further network
+        steps kept), "set_lengths" (the last resort ran)}} for the digits that moved
+    activations : {digit: ndarray (n_frames, n_tendons)}, per frame the first network
+        step's activations times its applied share (zero in holds; the further steps' and
+        the last resort's correction is in the tendon values), ``anatomy.tendons`` order
     """
 
     fps: float
