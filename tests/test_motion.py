@@ -100,3 +100,18 @@ def test_a_correction_runs_during_the_movement_not_after_it():
     assert all(r["phase"] in ("drive", "lengths") for r in index)  # a correction ran
     assert [r["peaks"] for r in index] == [1, 1, 1]
     assert all(r["stalls"] == 0 for r in index)
+
+
+def test_frames_are_paced_by_the_joints_ranges():
+    """L to M at 120 fps (shipped networks): the FPB swings the thumb's CMC across its small
+    range (21 degrees) before the MCP's 75. Paced in degrees the CMC got a quarter of the
+    MCP's time and went 1.93 times its human bound; paced in shares of the ranges, 1.19."""
+    db, _ = load_database()
+    hand = Hand(default_spec())
+    records = motion.pair_motion(db, hand, [("L", "M"), ("Y", "M")], fps=120.0)
+    thumb = [r for r in records if r["digit"] == "thumb"]
+    assert len(thumb) == 2
+    bound = motion.human_peak_deg_s(hand.models["thumb"])
+    for r in thumb:
+        assert r["peaks"] == 1
+        assert r["joint_peak_deg_s"][0] / bound[0] < 1.3  # the CMC's flexion

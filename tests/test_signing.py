@@ -222,16 +222,20 @@ def test_repeated_transitions_are_planned_once_and_alike(db, ahnn, monkeypatch):
 
 def test_no_frame_snaps_a_digit_across_its_transition(db, hand, ahnn):
     """At 120 fps every frame interval of a transition moves a digit at most a little more
-    than the eased progress's steepest step (1.5 / n of the digit's joint path): no stall
-    followed by a snap, whatever the cascade's stages or a slack tendon's swing do."""
+    than the eased progress's steepest step (1.5 / n of the digit's joint path, in shares of
+    each joint's range, as the frames are paced): no stall followed by a snap, whatever the
+    cascade's stages or a slack tendon's swing do."""
     worst = 0.0
     for text in ("CA", "AS", "SA", "CS", "BE", "XO", "MT"):
         timeline = signing.plan_signing(text, db, hand, fps=120, ahnn=ahnn)
         for t in timeline.transitions[1:-1]:
             a, b = timeline.index(t["start"]), timeline.index(t["end"])
             for digit in t["digits"]:
-                steps = np.linalg.norm(np.diff(timeline.q[digit][a:b + 1], axis=0), axis=1)
-                if steps.sum() > 5.0:
+                model = hand.models[digit]
+                span = np.where(model.hi > model.lo, model.hi - model.lo, 1.0)
+                q = timeline.q[digit][a:b + 1] / span
+                steps = np.linalg.norm(np.diff(q, axis=0), axis=1)
+                if steps.sum() > 0.05:
                     worst = max(worst, steps.max() / steps.sum() * (b - a) / 1.5)
     assert 0.5 < worst < 1.3
 

@@ -24,7 +24,8 @@ frames), resolves each letter's pose (``handshapes.resolve``) and fills every fr
   the same joints in turn, and a digit moved back and forth; docs/motion.md.)
 
   Frame ``j`` of ``n`` is where the first network step's joints have gone
-  ``u = smoothstep(j / n)`` of the way along its path (the share ``s`` of its activations
+  ``u = smoothstep(j / n)`` of the way along its path, measured in shares of each joint's
+  range (the share ``s`` of its activations
   found by sampling the path, ``_Step.measure``: a cascade moves its stages one after
   another, so equal shares of ``s`` stalled a joint and then snapped it across its range;
   where a step jumps, the frames show a move between its two sides), with ``u`` of the
@@ -138,13 +139,18 @@ class _Step:
             s_nodes.append(shares[k + 1])
             q_nodes.append(q[k + 1])
             jumps.append(False)
-        steps = np.linalg.norm(np.diff(np.array(q_nodes), axis=0), axis=1)
+        # The path is measured in shares of each joint's range: how fast a joint may go
+        # scales with its range (docs/motion.md), so a small joint moving alone (the
+        # thumb's CMC, 21 degrees) gets as much time per share as a large one.
+        span = np.asarray(model.hi, dtype=float) - np.asarray(model.lo, dtype=float)
+        span[span <= 0.0] = 1.0
+        steps = np.linalg.norm(np.diff(np.array(q_nodes) / span, axis=0), axis=1)
         path = np.concatenate([[0.0], np.cumsum(steps)])
         self.nodes = (np.array(s_nodes), q_nodes, path, jumps)
 
     def point(self, ahnn, model, r, samples):
-        """(joint angles, share s) where the joints have gone ``r`` (0-1) of the path (the
-        path measured with ``samples`` the first time)."""
+        """(joint angles, share s) where the joints have gone ``r`` (0-1) of the path (in
+        shares of their ranges; measured with ``samples`` the first time)."""
         if not self.nodes:
             self.measure(ahnn, model, samples)
         shares, q_nodes, path, jumps = self.nodes
@@ -208,14 +214,14 @@ def _digit_frames(ahnn, model, step, goal, n, acts_out=None, samples=SAMPLES[0])
     """Joint angles of frames 1..n of a transition (frame n is ``goal`` exactly).
 
     The network's step paces the transition: frame j is where its joints have gone
-    u = smoothstep(j / n) of its joint path (``_Step.point``: a cascade moves its stages
-    one after another, so equal shares of a pull stalled a joint and then snapped it across
-    its range in a frame). The rest of the way to the goal, the tendon-length changes of the
-    further network steps and of the last resort (together ``lengths(goal)`` minus the
-    lengths where the step ends), is added u of the way at the same frame: the correction
-    runs during the movement instead of as a second movement after it (shown one after
-    another, a correction that turned a joint back made a second velocity peak;
-    docs/motion.md).
+    u = smoothstep(j / n) of its joint path, in shares of each joint's range
+    (``_Step.point``: a cascade moves its stages one after another, so equal shares of a
+    pull stalled a joint and then snapped it across its range in a frame). The rest of the
+    way to the goal, the tendon-length changes of the further network steps and of the last
+    resort (together ``lengths(goal)`` minus the lengths where the step ends), is added u
+    of the way at the same frame: the correction runs during the movement instead of as a
+    second movement after it (shown one after another, a correction that turned a joint
+    back made a second velocity peak; docs/motion.md).
 
     ``acts_out`` (n, n_tendons), when given, receives per frame the network step's
     activations times the share of it applied so far (frame n: in full); the correction is
