@@ -113,3 +113,29 @@ def test_whole_hand_activations_equal_the_digits_one_by_one():
             assert whole[d].keys() == one.keys()
             np.testing.assert_allclose([whole[d][t] for t in one], list(one.values()),
                                        atol=1e-12)
+
+
+def test_whole_hand_activations_follow_new_weights():
+    """The stacked forward copies the ten networks' weights: assigning a network new ones
+    restacks, so the whole hand's activations equal the digits' one by one again."""
+    from tendon_hand.core.postures import posture_angles
+
+    ahnn = AHNN.load(form="thesis")
+    now = {d: MODELS[d].lengths(posture_angles(MODELS[d], "OPEN")) for d in DIGITS}
+    goal = {d: MODELS[d].lengths(posture_angles(MODELS[d], "CLOSE")) for d in DIGITS}
+    before = ahnn.hand_activations(now, goal)["index"]
+    flex = ahnn.nets["index"].flex
+    flex.W = flex.W * 0.5
+    after = ahnn.hand_activations(now, goal)["index"]
+    one = ahnn.activations(MODELS["index"], posture_angles(MODELS["index"], "OPEN"),
+                           posture_angles(MODELS["index"], "CLOSE"))
+    np.testing.assert_allclose([after[t] for t in one], list(one.values()), atol=1e-12)
+    assert max(abs(after[t] - before[t]) for t in one) > 0.01
+
+
+def test_an_unknown_tendon_is_named():
+    from tendon_hand.core.ahnn import apply_activations
+    from tendon_hand.core.errors import InputError
+
+    with pytest.raises(InputError, match="the index has no tendon 'XYZ'"):
+        apply_activations(MODELS["index"], [0.0, 0.0, 0.0, 0.0], ("FDP", "XYZ"), (0.2, 0.3))

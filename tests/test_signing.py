@@ -203,9 +203,9 @@ def test_repeated_transitions_are_planned_once_and_alike(db, ahnn, monkeypatch):
     monkeypatch.setattr(signing, "model_memo", lambda model, name: {})
     fresh = signing.plan_signing("ABABAB", db, Hand(default_spec()), ahnn=ahnn)
     assert planned.count("index") == 7
-    for d in DIGITS:
-        np.testing.assert_allclose(fresh.q[d], timeline.q[d], atol=1e-9)
-        np.testing.assert_allclose(fresh.activations[d], timeline.activations[d], atol=1e-12)
+    for d in DIGITS:  # the same computations in one process: the same bits
+        np.testing.assert_array_equal(fresh.q[d], timeline.q[d])
+        np.testing.assert_array_equal(fresh.activations[d], timeline.activations[d])
     assert [t["digits"] for t in fresh.transitions] == [t["digits"] for t in timeline.transitions]
     monkeypatch.undo()
 
@@ -221,10 +221,11 @@ def test_repeated_transitions_are_planned_once_and_alike(db, ahnn, monkeypatch):
 
 
 def test_no_frame_snaps_a_digit_across_its_transition(db, hand, ahnn):
-    """At 120 fps every frame interval of a transition moves a digit at most a little more
-    than the eased progress's steepest step (1.5 / n of the digit's joint path, in shares of
-    each joint's range, as the frames are paced): no stall followed by a snap, whatever the
-    cascade's stages or a slack tendon's swing do."""
+    """At 120 fps the network step's in-betweens (its activations times the share each
+    frame logs) go evenly along its joint path, in shares of each joint's range: no frame
+    moves more than a little over the eased progress's steepest step (1.5 / n of the path),
+    whatever the cascade's stages or a slack tendon's swing do. (The frames add to them the
+    eased correction, test_inbetweens_are_shares_of_the_network_activations.)"""
     worst = 0.0
     for text in ("CA", "AS", "SA", "CS", "BE", "XO", "MT"):
         timeline = signing.plan_signing(text, db, hand, fps=120, ahnn=ahnn)
@@ -232,9 +233,15 @@ def test_no_frame_snaps_a_digit_across_its_transition(db, hand, ahnn):
             a, b = timeline.index(t["start"]), timeline.index(t["end"])
             for digit in t["digits"]:
                 model = hand.models[digit]
+                q0, goal = timeline.q[digit][a], timeline.q[digit][b]
+                acts = ahnn.activations(model, q0, goal)
+                full = np.array([acts.get(name, 0.0) for name in model.tendons])
+                k = int(np.argmax(full))
+                shares = timeline.activations[digit][a:b + 1, k] / full[k]
+                q = np.array([signing.network_inbetween(ahnn, model, q0, acts, share)
+                              for share in shares])
                 span = np.where(model.hi > model.lo, model.hi - model.lo, 1.0)
-                q = timeline.q[digit][a:b + 1] / span
-                steps = np.linalg.norm(np.diff(q, axis=0), axis=1)
+                steps = np.linalg.norm(np.diff(q / span, axis=0), axis=1)
                 if steps.sum() > 0.05:
                     worst = max(worst, steps.max() / steps.sum() * (b - a) / 1.5)
     assert 0.5 < worst < 1.3

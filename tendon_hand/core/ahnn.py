@@ -85,6 +85,8 @@ def _apply_activations(model, q, tendons, activation):
     roles = _roles(model)
     todo = {}
     for tendon, a in zip(tendons, activation, strict=True):
+        if tendon not in roles:
+            model.tendon_index(tendon)  # an InputError naming the digit's tendons
         if a > THRESHOLD:
             todo[tendon] = float(a)
     flexors = [t for t in todo if roles[t][1]]
@@ -150,7 +152,9 @@ class AHNN:
     def __init__(self, nets):
         self.nets = nets  # digit -> DigitNets
         self._memos = {}  # digit -> (the networks' weights, {inputs: activations})
-        self._stacks = None  # [(NetworkStack, input rows, tendon names)] per kind, built lazily
+        # ((the ten networks' stamps), [(NetworkStack, input rows, tendon names)] per kind),
+        # built lazily and again when a network's weights change (the stack copies them)
+        self._stacks = None
 
     def _stacked(self):
         """The five flexion and the five abduction networks each as one NetworkStack.
@@ -161,7 +165,8 @@ class AHNN:
         digit): one gather builds the input. Empty when the shapes differ and for gain-form
         networks (``GainNetwork`` has no stacked forward: their ten forwards run one by one).
         """
-        if self._stacks is None:
+        stamps = tuple(getattr(self.nets[d], kind).stamp for d in DIGITS for kind in KINDS)
+        if self._stacks is None or self._stacks[0] != stamps:
             offsets = np.cumsum([0] + [len(tendons(d)) for d in DIGITS])
             total = offsets[-1]
             stacks = []
@@ -177,8 +182,8 @@ class AHNN:
                     own = [offsets[k] + tendons(d).index(t) for t in ts]
                     rows.append(own + [total + i for i in own])
                 stacks.append((NetworkStack(nets), np.array(rows), names))
-            self._stacks = stacks
-        return self._stacks
+            self._stacks = (stamps, stacks)
+        return self._stacks[1]
 
     def hand_activations(self, current, goal):
         """{digit: {tendon: activation}} of the whole hand in two stacked forwards.

@@ -73,8 +73,8 @@ from .timeline import Timeline
 DRIVE_STEPS = 6  # further AHNN steps tried when one step does not reach the goal
 EXACT_DEG = 1e-6  # a digit this close to its goal has reached it exactly
 JUMP_DEG = 2.0  # a joint-path step between two samples of a step that may hide a jump
-# Shares sampled per step to measure its joint path: twice the transition's frames, within
-# these bounds (more frames show more of the path between samples).
+# Shares sampled to measure the network step's joint path: as many as the transition has
+# frames, within these bounds (more frames show more of the path between samples).
 SAMPLES = (2, 24)
 
 
@@ -169,8 +169,9 @@ def _digit_plan(ahnn, model, q0, goal, acts):
     """The network's step from ``q0`` toward ``goal`` (a ``_Step``), and the report of how
     the digit reaches the goal: by that step; by further network steps (``ahnn.drive``,
     kept while each ends closer); or with the last resort, every tendon's length moved to
-    the goal's (the pure pose function). ``_digit_frames`` adds what the further steps and
-    the last resort change to the step as it goes.
+    the goal's (the pure pose function). The report is the log's: the frames
+    (``_digit_frames``) follow the step, with the rest of the way to the goal, what those
+    phases make up, added as it goes.
 
     ``acts``: the AHNN's activations from ``q0`` toward ``goal`` (``AHNN.activations``).
     """
@@ -315,7 +316,8 @@ class _Builder:
         """Frames a+1 .. b-1 eased from the wrist state at a to the one at b."""
         n = b - a
         same = np.array_equal(rot_a, rot_b)  # most letters share the wrist's rotation
-        qa, qb = quaternion_from_matrix(rot_a), quaternion_from_matrix(rot_b)
+        if not same and n > 1:
+            qa, qb = quaternion_from_matrix(rot_a), quaternion_from_matrix(rot_b)
         for j in range(1, n):
             u = smoothstep(j / n)
             self.rot[a + j] = rot_a if same else matrix_from_quaternion(

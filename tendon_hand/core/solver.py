@@ -118,7 +118,7 @@ def _cascade(model, q, tendon, value):
             continue
         target = _stage_target(model, stage, q, flexing)
         step = [t - a for t, a in zip(target, q, strict=True)]
-        end = clamp([a + 1.0 * b for a, b in zip(q, step, strict=True)])
+        end = clamp([a + b for a, b in zip(q, step, strict=True)])  # at(1.0): 1.0 * b is b
         beyond = (model.length(i, end) - value) * sign
         if beyond >= 0:
             q, before = end, beyond  # the whole stage is not enough: go on to the next one
@@ -139,6 +139,7 @@ def _cascade(model, q, tendon, value):
 _GRID = 2.0 ** _BISECTIONS
 _NEAR = 4  # grid steps the exact crossing may be off the bisection's answer by rounding
 _ROUNDING = 1e-14  # bound on the rounding of a tendon length (about 1e-16) with a margin
+_LONG_SEGMENT = 1e-9  # shortest straight piece of a stage whose slope the shortcut trusts
 
 
 def _bisection_result(short, crossing, slope=0.0):
@@ -157,7 +158,8 @@ def _bisection_result(short, crossing, slope=0.0):
         x = crossing * _GRID
         k = min(max(math.ceil(x), 1), int(_GRID))
         # Rounding moves the computed crossing, and the point where the computed ``short``
-        # turns, by at most _ROUNDING / slope: both inside one grid step, k is the answer.
+        # turns, by at most _ROUNDING / slope: both inside one grid step, k is the answer
+        # (``slope`` is 0 where a kink lies next to the crossing: then check).
         if slope > 0.0 and min(k - x, 1.0 - (k - x)) > _ROUNDING / slope * _GRID:
             return k / _GRID
         for _ in range(_NEAR):
@@ -194,10 +196,12 @@ def _stage_crossing(model, i, q, step, value, sign, ends):
     flexion-dependent bound (fingers) and where it crosses zero. Between kinks the length is
     a straight line, so the crossing is found exactly, not by bisection. ``ends``: the
     signed excess ``(length - value) * sign`` at s = 0 and at s = 1 (negative there).
-    Returns (s, the slope of the signed excess there, per unit of s); s is None unless the
-    length crosses ``value`` once (then the bisection's answer is unambiguous), and for
-    values outside [0, 1], where the clipped length would differ from the straight lines.
-    Only a hint: :func:`_bisection_result` checks it where rounding could matter.
+    Returns (s, the slope of the signed excess there per unit of s, or 0 when a kink lies
+    within two grid steps of s or its straight piece is shorter than _LONG_SEGMENT). s is
+    None unless the length crosses ``value`` once (then the bisection's answer is
+    unambiguous), and for values outside [0, 1], where the clipped length would differ from
+    the straight lines. Only a hint: :func:`_bisection_result` checks it where rounding
+    could matter.
     """
     if not 0.0 <= value <= 1.0:
         return None, 0.0
@@ -243,7 +247,11 @@ def _stage_crossing(model, i, q, step, value, sign, ends):
         return 0.0, 0.0
     a, b = g[k - 1], g[k]
     span = kinks[k] - kinks[k - 1]
-    return kinks[k - 1] + span * a / (a - b), (a - b) / span
+    s = kinks[k - 1] + span * a / (a - b)
+    # The slope vouches for the grid points next to s only where no kink lies between them
+    # and s, and the segment is long enough for its two ends' rounding not to matter.
+    clear = span >= _LONG_SEGMENT and min(s - kinks[k - 1], kinks[k] - s) >= 2.0 / _GRID
+    return s, (a - b) / span if clear else 0.0
 
 
 def slack(model, q, tendon):
