@@ -25,16 +25,16 @@ frames), resolves each letter's pose (``handshapes.resolve``) and fills every fr
 
   Frame ``j`` of ``n`` is where the first network step's joints have gone
   ``u = smoothstep(j / n)`` of the way along its path, measured in shares of each joint's
-  range (the share ``s`` of its activations
-  found by sampling the path, ``_Step.measure``: a cascade moves its stages one after
-  another, so equal shares of ``s`` stalled a joint and then snapped it across its range;
-  where a step jumps, the frames show a move between its two sides), with ``u`` of the
-  tendon-length change of the further steps and the last resort added: the correction runs
-  during the movement instead of after it (one after another, a correction that turned a
-  joint back was a second movement). The last frame of every transition is the next
-  letter's exact pose. ``Timeline.transitions`` records, per transition and digit, which
-  phases ran; ``Timeline.network_reached`` says per transition whether the networks alone
-  reached the goal, ``Timeline.phase_counts`` how every digit's move was made.
+  range (the share ``s`` of its activations is found by sampling the path,
+  ``_Step.measure``: a cascade moves its stages one after another, so equal shares of ``s``
+  stalled a joint and then snapped it across its range; where a step jumps, the frames show
+  a move between its two sides), plus ``u`` of the rest of the way to the goal in tendon
+  lengths (what the further steps and the last resort make up): the correction runs during
+  the movement instead of after it (one after another, a correction that turned a joint back
+  was a second movement). The last frame of every transition is the next letter's exact
+  pose. ``Timeline.transitions`` records, per transition and digit, which phases ran;
+  ``Timeline.network_reached`` says per transition whether the networks alone reached the
+  goal, ``Timeline.phase_counts`` how every digit's move was made.
 * **Wrist.** Between letters the hand frame's rotation is interpolated by quaternion slerp and
   its offset linearly, both with the same smoothstep easing. The second of a doubled letter
   (``LetterTiming.double``) is shown by ``timing.double_letter``: ``slide`` moves the hand
