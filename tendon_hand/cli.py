@@ -77,10 +77,10 @@ def _cmd_spec(args):
 def _cmd_train(args):
     if args.thesis:
         return _train_thesis(args)
-    if args.form == "gain":
-        return _train_gain(args)
     if args.seeds != [0, 1, 2] or args.lengths != "ours":
         raise InputError("--seeds and --lengths go with --thesis")
+    if args.form == "gain":
+        return _train_gain(args)
     from .core.ahnn import KINDS
     from .core.tendons import hand_models
     from .core.training import train_digit_net
@@ -111,8 +111,6 @@ def _train_gain(args):
         raise InputError("--kind, --coverage, --mode, --hidden and --patterns-dir go with "
                          "--form thesis (the gain form trains both networks of a digit on "
                          "the coverage pairs; docs/networks.md)")
-    if args.seeds != [0, 1, 2] or args.lengths != "ours":
-        raise InputError("--seeds and --lengths go with --thesis")
     from pathlib import Path
 
     from .core.ahnn import KINDS, weights_dir, weights_path

@@ -160,8 +160,9 @@ def test_unknown_forms_and_thesis_options_are_refused(capsys):
 
     with pytest.raises(InputError, match="gain, thesis"):
         AHNN.load(weights_dir("thesis"), form="Gain")
-    for argv in (["train", "--thesis", "--form", "gain"],
-                 ["evaluate", "--thesis", "--form", "gain"],
-                 ["train", "--form", "gain", "--seeds", "4"]):
+    for argv, says in ((["train", "--thesis", "--form", "gain"], "--form"),
+                       (["evaluate", "--thesis", "--form", "gain"], "--form"),
+                       (["train", "--form", "gain", "--seeds", "4"],
+                        "--seeds and --lengths go with --thesis")):
         assert main(argv) == 2, argv
-        assert "--form" in capsys.readouterr().err or "--seeds" in argv
+        assert says in capsys.readouterr().err, argv
