@@ -166,3 +166,22 @@ def test_unknown_forms_and_thesis_options_are_refused(capsys):
                         "--seeds and --lengths go with --thesis")):
         assert main(argv) == 2, argv
         assert says in capsys.readouterr().err, argv
+
+
+def test_the_gain_forms_noise_floor_lets_feedback_finish_the_last_degree():
+    # The FDP's pull for the index's last 0.4 degrees of DIP is below the thesis form's noise
+    # floor (THRESHOLD), so under it feedback would stop 0.4 degrees short, inside a
+    # REACHED_DEG of 0.5 only by luck; under the gain form's floor the pull moves the joint.
+    from tendon_hand.core.ahnn import GAIN_NOISE, THRESHOLD, apply_activations
+
+    assert AHNN.load().noise == GAIN_NOISE and AHNN.load(form="thesis").noise == THRESHOLD
+    model = HAND.models["index"]
+    flex, _ = cov.network_tendons("index")
+    goal = model.clamp(np.array([0.0, 40.0, 30.0, 0.0]))
+    q = goal.copy()
+    q[2] -= 0.4
+    pull = cov.teach(model, q, goal, flex)
+    assert 0 < pull.max() <= THRESHOLD
+    np.testing.assert_array_equal(apply_activations(model, q, flex, pull, THRESHOLD), q)
+    np.testing.assert_allclose(apply_activations(model, q, flex, pull, GAIN_NOISE), goal,
+                               atol=1e-6)

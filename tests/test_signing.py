@@ -10,7 +10,7 @@ from trained_weights import trained_ahnn
 
 from tendon_hand.core import handshapes as hs
 from tendon_hand.core import signing
-from tendon_hand.core.ahnn import AHNN
+from tendon_hand.core.ahnn import AHNN, FORMS
 from tendon_hand.core.anatomy import DIGITS, FINGERS
 from tendon_hand.core.commands import WristPose
 from tendon_hand.core.errors import InputError
@@ -220,12 +220,16 @@ def test_repeated_transitions_are_planned_once_and_alike(db, ahnn, monkeypatch):
     assert planned == ["index"] * 4
 
 
-def test_no_frame_snaps_a_digit_across_its_transition(db, hand, ahnn):
+@pytest.mark.parametrize("form", FORMS)
+def test_no_frame_snaps_a_digit_across_its_transition(db, hand, form):
     """At 120 fps the network step's in-betweens (its activations times the share each
     frame logs) go evenly along its joint path, in shares of each joint's range: no frame
     moves more than a little over the eased progress's steepest step (1.5 / n of the path),
     whatever the cascade's stages or a slack tendon's swing do. (The frames add to them the
-    eased correction, test_inbetweens_are_shares_of_the_network_activations.)"""
+    eased correction, test_inbetweens_are_shares_of_the_network_activations.) The shipped
+    networks of both forms (worst 1.03 gain, 1.26 thesis on 2026-12-25): the test session's
+    briefly trained ones differ from run to run, and reached 1.34-1.42."""
+    ahnn = AHNN.load(form=form)
     worst = 0.0
     for text in ("CA", "AS", "SA", "CS", "BE", "XO", "MT"):
         timeline = signing.plan_signing(text, db, hand, fps=120, ahnn=ahnn)
@@ -497,3 +501,24 @@ def test_an_exception_from_progress_cancels_the_planning(db, hand, ahnn):
     with pytest.raises(Stop):
         signing.plan_signing("HELLO", db, hand, ahnn=ahnn, progress=stop_at_half)
     assert seen[-1] >= 0.5 and seen[-1] < 1.0
+
+
+def test_a_transition_planned_under_one_noise_floor_is_not_reused_under_another(db, hand):
+    # A digit's transitions are remembered per networks; the floor below which an activation
+    # pulls nothing (AHNN.noise) changes them too, so it is part of the key.
+    from tendon_hand.core.ahnn import THRESHOLD
+
+    ahnn = AHNN.load()
+    first = signing.plan_signing("ABC", db, hand, ahnn=ahnn)
+    ahnn.noise = THRESHOLD
+    floored = signing.plan_signing("ABC", db, hand, ahnn=ahnn)
+    ahnn.noise = None  # the form's own floor again
+    again = signing.plan_signing("ABC", db, hand, ahnn=ahnn)
+
+    def steps(timeline):
+        return [t["digits"]["index"]["drive_steps"] for t in timeline.transitions[1:-1]]
+
+    assert steps(floored) != steps(first)
+    assert not np.allclose(floored.q["index"], first.q["index"])
+    assert steps(again) == steps(first)
+    np.testing.assert_array_equal(again.q["index"], first.q["index"])

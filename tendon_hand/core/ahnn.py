@@ -30,7 +30,12 @@ WEIGHTS_DIR = Path(__file__).resolve().parent.parent / "data" / "weights"
 FORMS = ("gain", "thesis")
 DEFAULT_FORM = "gain"
 KINDS = ("flex", "abd")
-THRESHOLD = 0.001  # activations below this are network noise, not a pull
+THRESHOLD = 0.001  # a thesis-form activation below this is network noise, not a pull
+# The gain form's activations are exactly 0 at the goal and in proportion to what is left
+# near it, so a floor of THRESHOLD (the FDP's pull for 0.45 degrees of the index's DIP)
+# would end its feedback short of REACHED_DEG (docs/networks.md). Its floor only skips
+# pulls too small to move a joint.
+GAIN_NOISE = 1e-9
 # A slack tendon (its joint on the far side, e.g. the PI of an abducted finger) is paid out
 # by its antagonist: its pull first lets the antagonist lengthen by as much (the joint
 # moves back toward the midline), and what is left pulls it past the midline. So the
@@ -52,21 +57,22 @@ def weights_path(digit, kind, directory=WEIGHTS_DIR):
     return Path(directory) / f"{digit}_{kind}.npz"
 
 
-def apply_activations(model, q, tendons, activation):
+def apply_activations(model, q, tendons, activation, noise=THRESHOLD):
     """Joint angles after pulling each of ``tendons`` by its activation.
 
     Flexors pull first (they shorten by their activation), then extensors (they lengthen); a
     flexor that could not move all of its activation because it was slack (the FDP with PIP and
-    MCP flexed) tries again after the extensors (docs/cases.md, case 24). Remembered per
+    MCP flexed) tries again after the extensors (docs/cases.md, case 24). Activations at or
+    below ``noise`` pull nothing (``AHNN.noise``: the networks' noise floor). Remembered per
     model, as :func:`~.solver.cascade` is.
     """
     memo = model_memo(model, "apply_activations")
     key = (tuple(q.tolist() if isinstance(q, np.ndarray) else q), tuple(tendons),
-           tuple(activation))
+           tuple(activation), noise)
     found = memo.get(key)
     if found is not None:
         return found.copy()
-    out = _apply_activations(model, q, tendons, activation)
+    out = _apply_activations(model, q, tendons, activation, noise)
     memo[key] = np.array(out, dtype=float)
     return out
 
@@ -80,20 +86,20 @@ def _roles(model):
     return roles
 
 
-def _apply_activations(model, q, tendons, activation):
+def _apply_activations(model, q, tendons, activation, noise):
     q = np.asarray(q, dtype=float)
     roles = _roles(model)
     todo = {}
     for tendon, a in zip(tendons, activation, strict=True):
         if tendon not in roles:
             model.tendon_index(tendon)  # an InputError naming the digit's tendons
-        if a > THRESHOLD:
+        if a > noise:
             todo[tendon] = float(a)
     flexors = [t for t in todo if roles[t][1]]
     order = flexors + [t for t in todo if not roles[t][1]] + flexors  # flexors retry last
     for tendon in order:
         a = todo[tendon]
-        if a <= THRESHOLD:
+        if a <= noise:
             continue
         i, flexor, other = roles[tendon]
         if other is not None and slack(model, q, tendon):  # only these go slack
@@ -102,7 +108,7 @@ def _apply_activations(model, q, tendons, activation):
             q = cascade(model, q, other, min(before + a, 1.0))
             a -= model.length(j, q) - before
             todo[tendon] = a
-            if a <= THRESHOLD or slack(model, q, tendon):
+            if a <= noise or slack(model, q, tendon):
                 continue
         before = model.length(i, q)
         target = before - a if flexor else before + a
@@ -155,6 +161,7 @@ class AHNN:
         # ((the ten networks' stamps), [(NetworkStack, input rows, tendon names)] per kind),
         # built lazily and again when a network's weights change (the stack copies them)
         self._stacks = None
+        self._noise = None  # None: the form's floor (``noise``)
 
     def _stacked(self):
         """The five flexion and the five abduction networks each as one NetworkStack.
@@ -246,6 +253,19 @@ class AHNN:
         ahnn.form = form
         return ahnn
 
+    @property
+    def noise(self):
+        """The networks' noise floor: activations at or below it pull nothing (set it to
+        compare floors; by default the form's)."""
+        if self._noise is not None:
+            return self._noise
+        gain = isinstance(next(iter(self.nets.values())).flex, GainNetwork)
+        return GAIN_NOISE if gain else THRESHOLD
+
+    @noise.setter
+    def noise(self, value):
+        self._noise = value
+
     def activations(self, model, q, goal, goal_lengths=None):
         """{tendon: activation} for moving the digit of ``model`` from ``q`` toward ``goal``.
 
@@ -290,7 +310,7 @@ class AHNN:
         nets = self.nets[model.digit]
         for kind in kinds:
             tendons = nets.flex_tendons if kind == "flex" else nets.abd_tendons
-            q = apply_activations(model, q, tendons, [acts[t] for t in tendons])
+            q = apply_activations(model, q, tendons, [acts[t] for t in tendons], self.noise)
         return q
 
 

@@ -89,9 +89,9 @@ def network_inbetween(ahnn, model, q, activations, share):
     """
     nets = ahnn.nets[model.digit]
     q = apply_activations(model, q, nets.flex_tendons,
-                          [activations[t] * share for t in nets.flex_tendons])
+                          [activations[t] * share for t in nets.flex_tendons], ahnn.noise)
     return apply_activations(model, q, nets.abd_tendons,
-                             [activations[t] * share for t in nets.abd_tendons])
+                             [activations[t] * share for t in nets.abd_tendons], ahnn.noise)
 
 
 @dataclass
@@ -286,11 +286,12 @@ class _Builder:
                     self.q[d][i] = goal[d]
                 continue
             # A digit's transition is a pure function of its start, goal, frame count and
-            # networks' weights; a text repeats most of them (in 1000 random letters, 931
-            # distinct of 3980), so each is planned once.
+            # networks' weights and noise floor; a text repeats most of them (in 1000 random
+            # letters, 931 distinct of 3980), so each is planned once.
             nets = self.ahnn.nets[d]
             memo = model_memo(model, "digit_transition")
-            key = (nets.flex.stamp, nets.abd.stamp, start.tobytes(), end.tobytes(), n)
+            key = (nets.flex.stamp, nets.abd.stamp, self.ahnn.noise, start.tobytes(),
+                   end.tobytes(), n)
             found = memo.get(key)
             if found is None:
                 if acts is None:  # the whole hand's first activations in one go
