@@ -407,7 +407,7 @@ def build_parser():
             p.add_argument("--max-seconds", type=_positive, default=None,
                            help="time limit per network (default: until its target E, "
                                 "docs/networks.md; with --thesis 120 s; with --form gain "
-                                "per training, of which there are three per network)")
+                                "per training: the first and each DAgger round)")
             p.add_argument("--digit", choices=DIGITS, help="only this digit")
             p.add_argument("--kind", choices=("flex", "abd"), help="only this network kind")
             p.add_argument("--coverage", choices=("add", "only"), default=None,

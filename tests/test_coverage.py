@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from tendon_hand.core import coverage as cov
-from tendon_hand.core.ahnn import REACHED_DEG, apply_activations
+from tendon_hand.core.ahnn import GAIN_NOISE, REACHED_DEG, apply_activations
 from tendon_hand.core.anatomy import DIGITS
 from tendon_hand.core.generalisation import own_dofs, text_pairs
 
@@ -79,8 +79,8 @@ def test_every_patterns_output_applied_through_the_solver_does_what_it_claims(bu
         # the desired outputs are activations, in [0, 1]
         assert AF[i].min() >= 0.0 and AF[i].max() <= 1.0
         assert AA[i].min() >= 0.0 and AA[i].max() <= 1.0
-        new = apply_activations(model, Q[i], flex, AF[i])
-        new = apply_activations(model, new, abd, AA[i])
+        new = apply_activations(model, Q[i], flex, AF[i], GAIN_NOISE)  # exact: none is noise
+        new = apply_activations(model, new, abd, AA[i], GAIN_NOISE)
         if i + 1 < len(P) and P[i + 1] == P[i]:
             # not there yet: the step leads to the next pattern's state, closer to the goal
             np.testing.assert_allclose(new, Q[i + 1], atol=1e-9)
@@ -126,6 +126,51 @@ def test_a_networks_own_goal_is_reached_by_its_own_teacher(hand):
         if np.max(np.abs(new - goal)) > REACHED_DEG:  # limit to limit: midline first
             new = apply_activations(model, new, abd, cov.teach(model, new, goal, abd))
         assert np.max(np.abs(new - goal)) <= REACHED_DEG
+
+
+def test_the_teacher_asks_for_more_where_more_changes_nothing(hand):
+    model = hand.models["index"]
+    flex, abd = cov.network_tendons("index")
+    fist = model.clamp(model.hi.copy())
+    fist[3] = 0.0
+    open_ = np.zeros(4)
+    exact = cov.teach(model, open_, fist, flex)
+    a_flex, a_abd, end = cov.teach_step(model, open_, fist)
+    pulled = exact > 0
+    assert pulled.sum() == 3  # FDP, FDS, DOR
+    np.testing.assert_allclose(a_flex[pulled], np.minimum(1.0, cov.MARGIN * exact[pulled]))
+    assert a_flex[0] > exact[0]
+    np.testing.assert_allclose(end, fist, atol=1e-9)
+    # so a network 20 % low on the raised pulls still makes the fist in one step
+    raised = pulled & (a_flex >= cov.MARGIN * exact - 1e-12)  # FDP, FDS (the DOR is at 1)
+    assert raised.sum() == 2
+    low = apply_activations(model, open_, flex, np.where(raised, 0.8 * a_flex, a_flex),
+                            GAIN_NOISE)
+    np.testing.assert_allclose(low, fist, atol=1e-9)
+    # a goal short of the limits: the exact pull, as more would overshoot
+    half = model.clamp(0.5 * fist)
+    a_flex, _, end = cov.teach_step(model, open_, half)
+    np.testing.assert_array_equal(a_flex, cov.teach(model, open_, half, flex))
+    np.testing.assert_allclose(end, half, atol=1e-6)
+
+
+def test_the_thumbs_teacher_has_no_jump_at_the_current_mcp(hand):
+    # The FPB flexes the MCP first, so an MCP goal a degree above the current one asks for
+    # a small FPB pull, not the metacarpal's whole swing and the EPB's pull back.
+    model = hand.models["thumb"]
+    flex, _ = cov.network_tendons("thumb")
+    mcp = model.dofs.index("mcp")
+    q = model.clamp(0.4 * model.hi)
+    for d in (1.0, -1.0):
+        goal = q.copy()
+        goal[mcp] += d
+        goal = model.clamp(goal)
+        a = cov.teach(model, q, goal, flex)
+        assert a.max() < 0.05, (d, dict(zip(flex, a.round(3), strict=True)))
+        end = cov.teach_step(model, q, goal)[2]
+        # (the EPL also lowers the metacarpal's abduction, the abduction network's to mend)
+        flexion = own_dofs(model, "flex")
+        assert np.max(np.abs(end - goal)[flexion]) <= 1e-6
 
 
 def test_heldout_draw_holds_out_the_share_per_source():

@@ -103,12 +103,14 @@ def test_a_correction_runs_during_the_movement_not_after_it():
 
 
 def test_frames_are_paced_by_the_joints_ranges():
-    """L to M at 120 fps (shipped networks): the FPB swings the thumb's CMC across its small
-    range (21 degrees) before the MCP's 75. Paced in degrees the CMC got a quarter of the
-    MCP's time and went 1.93 times its human bound; paced in shares of the ranges, 1.19."""
+    """G to 6 and L to W at 120 fps (shipped networks), the thumb's fastest CMC flexions of
+    the 1296 pairs: the CMC crosses its small range (21 degrees) in the time the MCP crosses
+    much of its 75. Paced in shares of the ranges it stays near its human bound (1.14 and
+    1.09 on 2026-12-25); paced in degrees, as before, it got a quarter of the MCP's time and
+    went 1.93 times the bound (L to M under the FPB's old order, docs/motion.md)."""
     db, _ = load_database()
     hand = Hand(default_spec())
-    records = motion.pair_motion(db, hand, [("L", "M"), ("Y", "M")], fps=120.0)
+    records = motion.pair_motion(db, hand, [("G", "6"), ("L", "W")], fps=120.0)
     thumb = [r for r in records if r["digit"] == "thumb"]
     assert len(thumb) == 2
     bound = motion.human_peak_deg_s(hand.models["thumb"])

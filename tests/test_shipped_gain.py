@@ -4,7 +4,7 @@ import pytest
 
 from tendon_hand.core import generalisation as gen
 from tendon_hand.core import signing
-from tendon_hand.core.ahnn import AHNN, KINDS, weights_dir, weights_path
+from tendon_hand.core.ahnn import AHNN, KINDS, THRESHOLD, weights_dir, weights_path
 from tendon_hand.core.anatomy import DIGITS
 from tendon_hand.core.commands import load_database
 from tendon_hand.core.gainnet import GainNetwork
@@ -16,9 +16,12 @@ from tendon_hand.core.weights import load_weights
 HAND = Hand(default_spec())
 DB, _ = load_database()
 GAIN, THESIS = AHNN.load(), AHNN.load(form="thesis")
-# Letter pairs reached of those that move the digit (docs/networks.md: 18.0, 69.2, 68.5,
-# 71.5, 76.4 %), less a margin for another CPU's last bits.
-FLOOR = {"thumb": 0.15, "index": 0.65, "middle": 0.65, "ring": 0.67, "pinky": 0.72}
+# Letter pairs reached of those that move the digit (docs/networks.md: 56.2, 77.5, 80.5,
+# 84.1, 90.0 %), less a margin for another CPU's last bits.
+FLOOR = {"thumb": 0.54, "index": 0.75, "middle": 0.78, "ring": 0.82, "pinky": 0.88}
+# The index's letter pairs under the gain form's noise floor against the thesis form's
+# (docs/networks.md: 919 against 874)
+NOISE_GAIN = 1.03
 
 
 @pytest.fixture(scope="module")
@@ -55,3 +58,15 @@ def test_signing_moves_fewer_digits_by_the_last_resort_with_the_gain_form():
               for form, ahnn in (("gain", GAIN), ("thesis", THESIS))}
     assert sum(counts["gain"].values()) == sum(counts["thesis"].values())
     assert counts["gain"]["lengths"] < 0.6 * counts["thesis"]["lengths"]
+
+
+def test_the_gain_forms_own_noise_floor_reaches_more_index_transitions(transitions):
+    # Under the thesis form's floor (THRESHOLD: the FDP's pull for 0.45 degrees of DIP) the
+    # last feedback pulls are dropped and transitions stall just outside REACHED_DEG.
+    floored = AHNN.load()
+    floored.noise = THRESHOLD
+    poses = gen.resolved_poses(DB, HAND)
+    stalled = gen.letter_transitions(floored, HAND, poses, digits=("index",))["index"]
+    gain = transitions["gain"]["index"]
+    assert stalled["moved"] == gain["moved"]
+    assert gain["reached"] >= NOISE_GAIN * stalled["reached"]

@@ -47,6 +47,17 @@ def test_fds_never_moves_the_dip():
     assert half[MCP] == 0.0 and 0 < half[PIP] < SPEC.fingers["index"].pip_max
 
 
+def test_fpb_flexes_the_thumbs_mcp_then_the_cmc():
+    # 4.4.4.2.1: the FPB is modelled like the FDS, the joint beyond first (docs/tendon_model.md)
+    thumb = MODELS["thumb"]
+    cmc, mcp = thumb.dofs.index("cmc_flex"), thumb.dofs.index("mcp")
+    seen = np.array([cascade(thumb, np.zeros(len(thumb.dofs)), "FPB", v)
+                     for v in np.linspace(1, 0, 101)])
+    assert seen[5, mcp] > 0 and seen[5, cmc] == 0.0
+    assert np.all(seen[seen[:, cmc] > 1e-9, mcp] == pytest.approx(thumb.hi[mcp]))
+    assert seen[-1, [cmc, mcp]] == pytest.approx(thumb.hi[[cmc, mcp]])
+
+
 def test_dor_flexes_only_the_mcp_and_edc_extends_it():
     q = cascade(INDEX, np.zeros(4), "DOR", 0.5)
     assert q[MCP] == pytest.approx(SPEC.fingers["index"].mcp_max / 2)

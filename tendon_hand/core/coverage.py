@@ -26,11 +26,17 @@ The teacher's step, per network (eps: a hair):
   must extend, the other is first flexed so far that the INTR's fraction brings both home
   (``dip_before = dip_goal * pip_start / pip_goal`` and the like).
 * thumb flexion: the EPL extends IP, MCP and the metacarpal's abduction by one fraction, the
-  EPB the CMC and then the MCP; the FPL flexes the IP, the OP the CMC, and the FPB the CMC to
-  its limit and then the MCP (the EPB then takes the CMC back). The EPL's fraction is the
-  larger one IP or MCP needs; the other is flexed before so that the fraction lands it.
+  EPB the CMC and then the MCP; the FPL flexes the IP, the FPB the MCP, the OP the CMC. The
+  EPL's fraction is the larger one IP or MCP needs; the other is flexed before so that the
+  fraction lands it.
 * abduction: the DI / APL and the PI / AP to the goal's side; a slack one's activation also
   pays out its antagonist on the way to the midline (``ahnn``'s slack rule).
+
+Where more of a pull would change nothing (its joints end at their limits or at rest: the
+fist's flexors, the INTR straightening PIP and DIP fully), the teacher asks for MARGIN times
+the exact pull (:func:`teach_step`). A network that errs low there still lands on the limit:
+a teacher whose answers are off by 10 % then reaches 1184 of the index's 1186 letter pairs
+in four steps instead of 1139 (docs/networks.md).
 """
 
 from dataclasses import dataclass
@@ -39,7 +45,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .ahnn import KINDS, REACHED_DEG, apply_activations
+from .ahnn import GAIN_NOISE, KINDS, REACHED_DEG, apply_activations
 from .generalisation import random_postures, text_pairs
 from .patterns import NETS, net_for
 from .solver import _blocked, antagonist, slack
@@ -47,6 +53,7 @@ from .tomltext import read_data
 
 COVERAGE_PATH = Path(__file__).resolve().parent.parent / "data" / "coverage.toml"
 EPS = 1e-9
+MARGIN = 1.3  # a pull whose excess changes nothing is asked this much larger
 # Case numbers of the coverage patterns' sources (patterns.FIRST_EXTRA_CASE and up).
 SOURCES = {"random": 100, "handshapes": 101, "transitions": 102}
 
@@ -119,7 +126,7 @@ def _thumb_flex(model, q, goal):
     """{tendon: activation} of FPL FPB OP EPL EPB (see the module's text)."""
     m0, i0 = q[2], q[4]
     cg, mg, ig = goal[0], goal[2], goal[4]
-    cmax, mmax, imax = model.hi[0], model.hi[2], model.hi[4]
+    mmax, imax = model.hi[2], model.hi[4]
     out = dict.fromkeys(("FPL", "FPB", "OP", "EPL", "EPB"), 0.0)
     f = 0.0
     if ig < i0 - EPS:
@@ -135,13 +142,12 @@ def _thumb_flex(model, q, goal):
         t[4] = i1
         out["FPL"] = _lengths_change(model, "FPL", s, t)
         s = t
-    if m1 > m0 + EPS:  # the FPB flexes the MCP only once the CMC is at its limit
+    if m1 > m0 + EPS:  # the FPB flexes the MCP first
         t = s.copy()
-        t[0], t[2] = cmax, m1
-        t = model.clamp(t)
+        t[2] = m1
         out["FPB"] = _lengths_change(model, "FPB", s, t)
         s = t
-    elif cg > s[0] + EPS:
+    if cg > s[0] + EPS:
         t = s.copy()
         t[0] = cg
         out["OP"] = _lengths_change(model, "OP", s, t)
@@ -203,16 +209,35 @@ def network_tendons(digit):
     return tuple(NETS[net_for(digit, kind)].tendons for kind in KINDS)
 
 
+def _step(model, q, flex, abd, a_flex, a_abd):
+    """Both networks' activations applied from ``q`` as ``AHNN.step`` does, flexion first
+    (the teacher's answers are exact: none of them is noise)."""
+    q = apply_activations(model, q, flex, a_flex, GAIN_NOISE)
+    return apply_activations(model, q, abd, a_abd, GAIN_NOISE)
+
+
 def teach_step(model, q, goal):
     """The teacher's step of the whole digit, as ``AHNN.step`` takes it: both networks'
-    activations from ``q`` (flexion, then abduction; arrays in the networks' tendon order),
-    then applied, flexion first. Returns (flexion activations, abduction activations, the
-    joint angles after the step)."""
+    activations from ``q`` (arrays in the networks' tendon order), then applied, flexion
+    first (:func:`_step`). The activations are :func:`teach`'s, each pull raised to MARGIN
+    times itself (at most 1) where that leaves the step's end where it was. Returns
+    (flexion activations, abduction activations, the joint angles after the step)."""
     flex, abd = network_tendons(model.digit)
     q, goal = model.clamp(q), model.clamp(goal)
-    a_flex, a_abd = teach(model, q, goal, flex), teach(model, q, goal, abd)
-    new = apply_activations(model, q, flex, a_flex)
-    return a_flex, a_abd, apply_activations(model, new, abd, a_abd)
+    exact = [teach(model, q, goal, flex), teach(model, q, goal, abd)]
+    end = _step(model, q, flex, abd, *exact)
+    raised = [a.copy() for a in exact]
+    for k, acts in enumerate(exact):
+        for i in np.flatnonzero(acts > 0.0):
+            trial = [a.copy() for a in exact]
+            trial[k][i] = min(1.0, acts[i] * MARGIN)
+            if np.max(np.abs(_step(model, q, flex, abd, *trial) - end)) <= EPS:
+                raised[k][i] = trial[k][i]
+    # Each raise alone changes nothing; together they could (one's excess spilling where
+    # another stops): then the exact answer.
+    if np.max(np.abs(_step(model, q, flex, abd, *raised) - end)) > EPS:
+        raised = exact
+    return raised[0], raised[1], end
 
 
 def teacher_path(model, q, goal, steps):

@@ -3,7 +3,7 @@
 The patterns are those of the coverage pairs (``coverage.coverage_pairs``: random pairs,
 every command of the database from random starts, the training texts' letter transitions;
 the held-out share never trains): first the states of the teacher's own loop, labelled with
-its activations (``coverage.teach``). A network that copies the teacher closely but not
+its activations (``coverage.teach_step``). A network that copies the teacher closely but not
 exactly lands between the states the teacher visits, so each further round (DAgger: Ross,
 Gordon & Bagnell 2011) drives the digit with the networks just trained from every training
 pair, labels the states they reach with the teacher's activations toward the same goal, adds
@@ -18,14 +18,14 @@ import numpy as np
 
 from .ahnn import AHNN, KINDS, REACHED_DEG, DigitNets
 from .anatomy import tendons
-from .coverage import heldout_draw, network_tendons, teach, teacher_path
+from .coverage import heldout_draw, network_tendons, teach_step, teacher_path
 from .gainnet import GainNetwork, error, fit, inputs
 from .weights import data_hash
 
-HIDDEN = {"flex": 40, "abd": 10}  # hidden units of the shipped gain networks
+HIDDEN = {"flex": 80, "abd": 10}  # hidden units of the shipped gain networks
 EPOCHS = 3000  # variable-projection epochs of the first training (the rate decays over them)
 ROUND_RATE = 0.003  # a DAgger round goes on from the weights it has: a gentler start
-ROUNDS = 2  # DAgger rounds after the first training
+ROUNDS = 4  # DAgger rounds after the first training
 ROLLOUT_STEPS = 4  # a transition's network steps (one, then at most 3 feedback steps)
 
 
@@ -44,13 +44,12 @@ class Features:
 def _labelled(model, features, states, goals):
     """{kind: (X, Delta, T)}: the inputs of each state and the teacher's activations there."""
     out = {k: ([], [], []) for k in KINDS}
-    names = dict(zip(KINDS, network_tendons(model.digit), strict=True))
     for q, goal in zip(states, goals, strict=True):
-        for kind in KINDS:
+        for kind, target in zip(KINDS, teach_step(model, q, goal)[:2], strict=True):
             x, delta = features(kind, q, goal)
             out[kind][0].append(x)
             out[kind][1].append(delta)
-            out[kind][2].append(teach(model, q, goal, names[kind]))
+            out[kind][2].append(target)
     return {k: tuple(np.array(a, dtype=float).reshape(len(states), -1) for a in v)
             for k, v in out.items()}
 
