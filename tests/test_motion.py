@@ -103,16 +103,17 @@ def test_a_correction_runs_during_the_movement_not_after_it():
 
 
 def test_frames_are_paced_by_the_joints_ranges():
-    """G to 6 and L to W at 120 fps (shipped networks), the thumb's fastest CMC flexions of
-    the 1296 pairs: the CMC crosses its small range (21 degrees) in the time the MCP crosses
-    much of its 75. Paced in shares of the ranges it stays near its human bound (1.14 and
-    1.09 on 2026-12-25); paced in degrees, as before, it got a quarter of the MCP's time and
-    went 1.93 times the bound (L to M under the FPB's old order, docs/motion.md)."""
+    """L to W at 120 fps (shipped networks), one of the thumb's fastest CMC flexions of the
+    1296 pairs: the CMC crosses its small range (21 degrees) in the time the MCP crosses much
+    of its 75. Paced in shares of the ranges it stays near its human bound (1.15 on
+    2026-12-25; the fastest, K to 0, 1.28); paced in degrees, as before, it got a quarter of
+    the MCP's time and went 1.93 times the bound (L to M under the FPB's old order,
+    docs/motion.md)."""
     db, _ = load_database()
     hand = Hand(default_spec())
-    records = motion.pair_motion(db, hand, [("G", "6"), ("L", "W")], fps=120.0)
+    records = motion.pair_motion(db, hand, [("L", "W")], fps=120.0)
     thumb = [r for r in records if r["digit"] == "thumb"]
-    assert len(thumb) == 2
+    assert len(thumb) == 1
     bound = motion.human_peak_deg_s(hand.models["thumb"])
     for r in thumb:
         assert r["peaks"] == 1

@@ -16,9 +16,9 @@ from tendon_hand.core.weights import load_weights
 HAND = Hand(default_spec())
 DB, _ = load_database()
 GAIN, THESIS = AHNN.load(), AHNN.load(form="thesis")
-# Letter pairs reached of those that move the digit (docs/networks.md: 56.2, 77.5, 80.5,
+# Letter pairs reached of those that move the digit (docs/networks.md: 68.0, 77.5, 80.5,
 # 84.1, 90.0 %), less a margin for another CPU's last bits.
-FLOOR = {"thumb": 0.54, "index": 0.75, "middle": 0.78, "ring": 0.82, "pinky": 0.88}
+FLOOR = {"thumb": 0.66, "index": 0.75, "middle": 0.78, "ring": 0.82, "pinky": 0.88}
 # The index's letter pairs under the gain form's noise floor against the thesis form's
 # (docs/networks.md: 919 against 874)
 NOISE_GAIN = 1.03
@@ -39,7 +39,7 @@ def test_the_default_networks_are_the_gain_form():
             assert isinstance(net, GainNetwork)
             assert meta["digit"] == digit and meta["kind"] == kind
             assert meta["training_mode"] == "gain-varpro-dagger"
-            assert 0 <= meta["kept_round"] <= meta["rounds"] == ROUNDS
+            assert 0 <= meta["kept_round"] <= meta["rounds"] == ROUNDS[digit]
             reached = [run["heldout_pairs_reached"] for run in meta["runs"]]
             assert reached[meta["kept_round"]] == max(reached)  # the best round was kept
 

@@ -25,7 +25,10 @@ from .weights import data_hash
 HIDDEN = {"flex": 80, "abd": 10}  # hidden units of the shipped gain networks
 EPOCHS = 3000  # variable-projection epochs of the first training (the rate decays over them)
 ROUND_RATE = 0.003  # a DAgger round goes on from the weights it has: a gentler start
-ROUNDS = 4  # DAgger rounds after the first training
+# DAgger rounds after the first training, per digit: the thumb's held-out pairs still rose
+# through round 7 (273 of 474 at round 4, 292 at 7), the index's stayed at 271-281 after
+# round 4 (docs/networks.md)
+ROUNDS = {"thumb": 8, "index": 4, "middle": 4, "ring": 4, "pinky": 4}
 ROLLOUT_STEPS = 4  # a transition's network steps (one, then at most 3 feedback steps)
 
 
@@ -72,16 +75,18 @@ def _rollout(ahnn, model, start, goal):
     return visited, False
 
 
-def train_digit(model, pairs, *, heldout_share, seed, hidden=None, rounds=ROUNDS,
+def train_digit(model, pairs, *, heldout_share, seed, hidden=None, rounds=None,
                 epochs=EPOCHS, max_seconds=None, log=print):
     """Train the gain networks of ``model``'s digit on ``pairs`` (``coverage.Pairs``).
 
     A seeded ``heldout_share`` of the pairs of each source is held out. ``max_seconds`` caps
-    each training (there are ``rounds`` + 1 per network); a round trains a third of
+    each training (there are ``rounds`` + 1 per network; default ``ROUNDS`` of the digit); a
+    round trains a third of
     ``epochs`` at the rate ROUND_RATE. Returns ({kind: GainNetwork},
     {kind: metadata dict}).
     """
     hidden = {**HIDDEN, **(hidden or {})}
+    rounds = ROUNDS[model.digit] if rounds is None else rounds
     features = Features(model)
     train = heldout_draw(np.asarray(pairs.sources), heldout_share, seed)
     chosen = np.flatnonzero(train)
