@@ -80,10 +80,9 @@ def train_digit(model, pairs, *, heldout_share, seed, hidden=None, rounds=None,
     """Train the gain networks of ``model``'s digit on ``pairs`` (``coverage.Pairs``).
 
     A seeded ``heldout_share`` of the pairs of each source is held out. ``max_seconds`` caps
-    each training (there are ``rounds`` + 1 per network; default ``ROUNDS`` of the digit); a
-    round trains a third of
-    ``epochs`` at the rate ROUND_RATE. Returns ({kind: GainNetwork},
-    {kind: metadata dict}).
+    each training (there are ``rounds`` + 1 per network; default the digit's ``ROUNDS``); a
+    round trains a third of ``epochs`` at the rate ROUND_RATE. Returns
+    ({kind: GainNetwork}, {kind: metadata dict}).
     """
     hidden = {**HIDDEN, **(hidden or {})}
     rounds = ROUNDS[model.digit] if rounds is None else rounds
