@@ -306,11 +306,17 @@ class AHNN:
 
         ``kinds`` limits the step to some of the digit's networks ("flex", "abd").
         """
-        acts = self.activations(model, q, goal, goal_lengths)
+        return self.pull(model, q, self.activations(model, q, goal, goal_lengths), kinds=kinds)
+
+    def pull(self, model, q, acts, share=1.0, kinds=KINDS):
+        """Joint angles after pulling ``share`` of each activation of ``acts`` ({tendon:
+        activation}) from ``q``, one network after the other in the order of ``kinds``,
+        under this AHNN's noise floor."""
         nets = self.nets[model.digit]
         for kind in kinds:
             tendons = nets.flex_tendons if kind == "flex" else nets.abd_tendons
-            q = apply_activations(model, q, tendons, [acts[t] for t in tendons], self.noise)
+            q = apply_activations(model, q, tendons, [acts[t] * share for t in tendons],
+                                  self.noise)
         return q
 
 

@@ -56,7 +56,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .ahnn import AHNN, REACHED_DEG, apply_activations, drive
+from .ahnn import AHNN, REACHED_DEG, drive
 from .anatomy import DIGITS
 from .errors import InputError
 from .fingerspell import FPS_RANGE, spell
@@ -87,11 +87,7 @@ def network_inbetween(ahnn, model, q, activations, share):
 
     ``activations`` is ``AHNN.activations``'s dict; with share 1 this is ``AHNN.step``.
     """
-    nets = ahnn.nets[model.digit]
-    q = apply_activations(model, q, nets.flex_tendons,
-                          [activations[t] * share for t in nets.flex_tendons], ahnn.noise)
-    return apply_activations(model, q, nets.abd_tendons,
-                             [activations[t] * share for t in nets.abd_tendons], ahnn.noise)
+    return ahnn.pull(model, q, activations, share)
 
 
 @dataclass
