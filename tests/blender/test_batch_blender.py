@@ -16,7 +16,26 @@ def video_frames(path):
                         dtype=float)
 
 
-def test_render_and_blend_jobs_reuse_one_scene(tmp_path):
+def png_pixels(path):
+    image = bpy.data.images.load(str(path))
+    try:
+        return np.array(image.pixels[:]).reshape(image.size[1], image.size[0], -1)
+    finally:
+        bpy.data.images.remove(image)
+
+
+def test_render_and_blend_jobs_reuse_one_scene(tmp_path, monkeypatch):
+    # Each video's frames are also rendered as PNG files before H.264 encodes them: the lossy
+    # codec can turn a one-level difference into tens of levels at a 32-pixel frame's edge.
+    from tendon_hand import stage
+
+    frames, render_video = [], stage.render_video
+
+    def render_both(scene, path, start, end):
+        frames.append(stage.render_frames(scene, tmp_path / f"frames{len(frames)}", start, end))
+        return render_video(scene, path, start, end)
+
+    monkeypatch.setattr(stage, "render_video", render_both)
     jobs = tmp_path / "jobs.jsonl"
     rows = [{"id": "b-left", "command": "B", "side": "L", "transition": 2,
              "outputs": "landmarks render", "resolution": 32,
@@ -34,12 +53,15 @@ def test_render_and_blend_jobs_reuse_one_scene(tmp_path):
         for d in ("out", "alone"))
     assert np.allclose(a, b, atol=1e-6)
     # The pictures too: nothing of b-left's drawn light, background or skin carried over.
-    shown, alone_shown, other = (video_frames(tmp_path / d / name / "render.mp4")
-                                 for d, name in (("out", "a"), ("alone", "a"),
-                                                 ("out", "b-left")))
-    assert shown.shape == alone_shown.shape == (3, 32, 32, 3)
-    assert np.abs(shown - alone_shown).max() <= 3
-    assert np.abs(shown - other).mean() > 10  # another hand, camera and look
+    # Rendered in the order b-left, a (batch), a (alone).
+    other, shown, alone_shown = (np.array([png_pixels(f) for f in paths]) for paths in frames)
+    assert shown.shape == alone_shown.shape == (3, 32, 32, 4)
+    assert np.abs(shown - alone_shown).max() <= 1.5 / 255
+    assert np.abs(shown - other).mean() > 10 / 255  # another hand, camera and look
+    videos = [video_frames(tmp_path / d / "a" / "render.mp4") for d in ("out", "alone")]
+    assert videos[0].shape == videos[1].shape == (3, 32, 32, 3)
+    # What H.264 kept of the pictures (its frames are stored top row first).
+    assert np.abs(videos[0] / 255 - shown[:, ::-1, :, :3]).mean() < 0.03
     out = tmp_path / "out"
     assert sorted(p.name for p in (out / "a").iterdir()) == [
         "job.json", "landmarks.json", "render.mp4", "scene.blend"]
