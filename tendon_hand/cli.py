@@ -363,6 +363,8 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser():
+    from .core.ahnn import FORMS
+
     parser = _Parser(prog="python -m tendon_hand",
                      description="Tendon Hand: a hand moved by its tendons.")
     parser.add_argument("--spec", help="hand measurements file (TOML or the thesis table); "
@@ -388,7 +390,7 @@ def build_parser():
                        help="the thesis's experiment like for like: its first FFENN set, "
                             "10-9-5 and 4-5-2 without bias, its initial weights and "
                             "back-propagation (docs/networks.md)")
-        p.add_argument("--form", choices=("gain", "thesis"), default=None,
+        p.add_argument("--form", choices=FORMS, default=None,
                        help="the networks' form: gain (the shipped default: activations in "
                             "proportion to the length change left) or thesis (its design, "
                             "lengths straight to activations); docs/networks.md")

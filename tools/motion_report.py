@@ -19,7 +19,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from tendon_hand.core import motion  # noqa: E402
-from tendon_hand.core.ahnn import AHNN  # noqa: E402
+from tendon_hand.core.ahnn import AHNN, FORMS  # noqa: E402
 from tendon_hand.core.commands import load_database  # noqa: E402
 from tendon_hand.core.solver import Hand  # noqa: E402
 from tendon_hand.core.spec import default_spec  # noqa: E402
@@ -46,7 +46,7 @@ def main():
     parser.add_argument("--letters", help="only pairs of these letters (default: all)")
     parser.add_argument("--json", help="write the summary and records to this file")
     parser.add_argument("--worst", type=int, default=10, help="worst transitions listed")
-    parser.add_argument("--form", choices=("gain", "thesis"), default=None,
+    parser.add_argument("--form", choices=FORMS, default=None,
                         help="the networks' form (default: the shipped default)")
     args = parser.parse_args()
     db, _ = load_database()
