@@ -94,13 +94,13 @@ def coverage_pattern_set(models, digit, kind, poses, *, seed=0, coverage="add"):
 
 
 def train_digit_net(models, digit, kind, *, mode="adam", seed=0, hidden=None,
-                    max_seconds=None, weights_dir=WEIGHTS_DIR, patterns_dir=PATTERNS_DIR,
-                    log=print, coverage=None, poses=None):
+                    max_seconds=None, max_cycles=None, weights_dir=WEIGHTS_DIR,
+                    patterns_dir=PATTERNS_DIR, log=print, coverage=None, poses=None):
     """Build the patterns, train one network, write its weights and patterns; returns a dict.
 
     ``coverage`` ("add" or "only", with ``poses``): train on :func:`coverage_pattern_set`'s
     patterns; the target E is scaled to their number (the same E per pattern as the case
-    patterns' target)."""
+    patterns' target). ``max_cycles`` replaces the mode's own (the rate decays over it)."""
     net_name = net_for(digit, kind)
     if coverage is None:
         ps = build_patterns(models, net_name, digit, seed=seed)
@@ -111,6 +111,8 @@ def train_digit_net(models, digit, kind, *, mode="adam", seed=0, hidden=None,
     X, D = ps.X[ps.train], ps.D[ps.train]
     options = {"adam": ADAM, "lm": {"max_cycles": LM_MAX_CYCLES}}.get(
         mode, {"max_cycles": THESIS_MAX_CYCLES})
+    if max_cycles is not None:
+        options = {**options, "max_cycles": max_cycles}
     emax = (EMAX if mode == "thesis" else ADAM_EMAX)[net_name]
     if coverage is not None:
         emax *= len(X) / NETS[net_name].train_size
@@ -355,12 +357,13 @@ def evaluate(models, skeleton, weights_dir=None, patterns_dir=PATTERNS_DIR,
     return report
 
 
-def train_all(models, *, mode="adam", seed=0, max_seconds=None, weights_dir=WEIGHTS_DIR,
-              patterns_dir=PATTERNS_DIR, log=print):
+def train_all(models, *, mode="adam", seed=0, max_seconds=None, max_cycles=None,
+              weights_dir=WEIGHTS_DIR, patterns_dir=PATTERNS_DIR, log=print):
     """Train all ten networks; returns their metadata records."""
     start = time.perf_counter()
     metas = [train_digit_net(models, digit, kind, mode=mode, seed=seed,
-                             max_seconds=max_seconds, weights_dir=weights_dir,
+                             max_seconds=max_seconds, max_cycles=max_cycles,
+                             weights_dir=weights_dir,
                              patterns_dir=patterns_dir, log=log)
              for digit in models for kind in KINDS]
     log(f"trained {len(metas)} networks in {time.perf_counter() - start:.0f} s")
