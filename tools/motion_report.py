@@ -1,7 +1,7 @@
 """Print how natural the signed motion is over every ordered letter/digit pair (docs/motion.md).
 
     python tools/motion_report.py [--fps 24] [--letters ABC...] [--json FILE] [--worst 10]
-                                  [--form gain|thesis]
+                                  [--form gain|thesis] [--weights-dir DIR]
 
 Plans each ordered pair of the shipped letters and digits as a two-letter text (1296 pairs
 for A-Z and 0-9), measures the transition between them per digit with core/motion.py
@@ -48,6 +48,8 @@ def main():
     parser.add_argument("--worst", type=int, default=10, help="worst transitions listed")
     parser.add_argument("--form", choices=FORMS, default=None,
                         help="the networks' form (default: the shipped default)")
+    parser.add_argument("--weights-dir", default=None,
+                        help="the networks' weight files (default: the shipped ones)")
     args = parser.parse_args()
     db, _ = load_database()
     hand = Hand(default_spec())
@@ -63,7 +65,7 @@ def main():
                   file=sys.stderr, flush=True)
 
     records = motion.pair_motion(db, hand, pairs, fps=args.fps, progress=progress,
-                                 ahnn=AHNN.load(form=args.form))
+                                 ahnn=AHNN.load(args.weights_dir, form=args.form))
     summary = motion.summarise(records, pairs=len(pairs))
     print(f"{len(pairs)} ordered pairs at {args.fps:g} fps, human bound: a joint's range in "
           f"{motion.HUMAN_FASTEST_S * 1000:.0f} ms with a minimum-jerk profile "
