@@ -147,6 +147,14 @@ def test_the_teacher_asks_for_more_where_more_changes_nothing(hand):
     low = apply_activations(model, open_, flex, np.where(raised, 0.8 * a_flex, a_flex),
                             GAIN_NOISE)
     np.testing.assert_allclose(low, fist, atol=1e-9)
+    # A gain network's labels go past 1 (its output is clipped to 1): the DOR's full pull
+    # too is asked 1.3 times over, so a network a little low on it still pulls fully.
+    a_gain, _, end = cov.teach_step(model, open_, fist, cov.MARGIN)
+    np.testing.assert_allclose(a_gain[pulled], cov.MARGIN * exact[pulled])
+    assert a_gain.max() > 1.0
+    np.testing.assert_allclose(end, fist, atol=1e-9)
+    low = apply_activations(model, open_, flex, np.minimum(0.8 * a_gain, 1.0), GAIN_NOISE)
+    np.testing.assert_allclose(low, fist, atol=1e-9)
     # a goal short of the limits: the exact pull, as more would overshoot
     half = model.clamp(0.5 * fist)
     a_flex, _, end = cov.teach_step(model, open_, half)
@@ -171,6 +179,62 @@ def test_the_thumbs_teacher_has_no_jump_at_the_current_mcp(hand):
         # (the EPL also lowers the metacarpal's abduction, the abduction network's to mend)
         flexion = own_dofs(model, "flex")
         assert np.max(np.abs(end - goal)[flexion]) <= 1e-6
+
+
+@pytest.mark.parametrize("digit, symbol, held, partner, extensor",
+                         [("index", "M", "dip", "pip", "INTR"), ("thumb", "K", "ip", "mcp", "EPL")])
+def test_a_hair_of_flexion_on_a_straight_joint_is_held(hand, poses, digit, symbol, held,
+                                                       partner, extensor):
+    # M's index: PIP flexed, DIP straight (K's thumb: MCP flexed, IP straight). From a state
+    # a hair of DIP flexion off and the PIP short, the INTR cannot straighten the DIP without
+    # taking the PIP home too: the teacher flexes the PIP and holds the DIP.
+    model = hand.models[digit]
+    flex, _ = cov.network_tendons(digit)
+    goal = model.clamp(np.asarray(poses[symbol].q[digit], dtype=float))
+    h, p = model.dofs.index(held), model.dofs.index(partner)
+    assert goal[h] == 0.0 and goal[p] > 60.0
+    q = goal.copy()
+    q[h], q[p] = 0.4, goal[p] - 18.0
+    q = model.clamp(q)
+    assert cov.HOLD_DEG >= 0.4
+    a = dict(zip(flex, cov.teach(model, q, goal, flex), strict=True))
+    assert a[extensor] == 0.0, a
+    end = cov.teach_step(model, q, goal)[2]
+    assert abs(end[p] - goal[p]) < 1e-6 and abs(end[h] - 0.4) < 1e-6
+    # Further off than HOLD_DEG, the joint is straightened (and the partner with it).
+    q[h] = cov.HOLD_DEG + 0.3
+    a = dict(zip(flex, cov.teach(model, q, goal, flex), strict=True))
+    assert a[extensor] > 0.0
+    assert cov.teach_step(model, q, goal)[2][h] < 1e-6
+
+
+def test_the_thumbs_epl_leaves_the_abduction_for_a_hair_of_extension(hand, poses):
+    # L: the metacarpal abducted 45 degrees, MCP and IP straight. The EPL's fraction would
+    # lower the abduction with them, all of it for a fraction of 1: a hair of MCP and IP
+    # flexion is held, and the abduction network's APL finishes the step.
+    model = hand.models["thumb"]
+    flex, _ = cov.network_tendons("thumb")
+    goal = model.clamp(np.asarray(poses["L"].q["thumb"], dtype=float))
+    mcp, ip, abd = (model.dofs.index(d) for d in ("mcp", "ip", "cmc_abd"))
+    assert goal[mcp] == goal[ip] == 0.0 and goal[abd] > 40.0
+    q = goal.copy()
+    q[mcp], q[ip], q[abd] = 0.3, 0.3, goal[abd] - 1.0
+    q = model.clamp(q)
+    a = dict(zip(flex, cov.teach(model, q, goal, flex), strict=True))
+    assert a["EPL"] == 0.0, a
+    end = cov.teach_step(model, q, goal)[2]
+    assert np.max(np.abs(end - goal)) <= REACHED_DEG
+    assert abs(end[abd] - goal[abd]) < 1e-6
+    # IP 0.4 degrees above a goal of 20: its fraction, 2 %, would lower an abduction of 30
+    # by 0.6 degrees (held), one of 5 by 0.1 (extended: the step lands the IP).
+    for abduction, held in ((30.0, True), (5.0, False)):
+        goal = model.clamp(np.array([10.0, abduction, 30.0, 0.0, 20.0]))
+        q = goal.copy()
+        q[ip] += 0.4
+        a = dict(zip(flex, cov.teach(model, q, goal, flex), strict=True))
+        assert (a["EPL"] == 0.0) == held, (abduction, a)
+        end = cov.teach_step(model, q, goal)[2]
+        assert abs(end[ip] - (q[ip] if held else goal[ip])) < 1e-6
 
 
 def test_heldout_draw_holds_out_the_share_per_source():

@@ -32,6 +32,11 @@ The teacher's step, per network (eps: a hair):
 * abduction: the DI / APL and the PI / AP to the goal's side; a slack one's activation also
   pays out its antagonist on the way to the midline (``ahnn``'s slack rule).
 
+A joint at most HOLD_DEG above its goal does not set the INTR's or the EPL's fraction where
+that fraction would take the other joint home too, or swing the thumb's metacarpal
+abduction: it is held (:func:`_hold`). The letter M's PIP, flexed with the DIP straight,
+then survives the hair of DIP flexion a network's stray FDP pull leaves.
+
 Where more of a pull would change nothing (its joints end at their limits or at rest: the
 fist's flexors, the INTR straightening PIP and DIP fully), the teacher asks for MARGIN times
 the exact pull (:func:`teach_step`). A network that errs low there still lands on the limit:
@@ -54,6 +59,9 @@ from .tomltext import read_data
 COVERAGE_PATH = Path(__file__).resolve().parent.parent / "data" / "coverage.toml"
 EPS = 1e-9
 MARGIN = 1.3  # a pull whose excess changes nothing is asked this much larger
+# A joint at most this far above its goal is held where it is when extending it would take
+# its partner home too (the INTR's and the EPL's shared fraction; :func:`_hold`).
+HOLD_DEG = REACHED_DEG
 # Case numbers of the coverage patterns' sources (patterns.FIRST_EXTRA_CASE and up).
 SOURCES = {"random": 100, "handshapes": 101, "transitions": 102}
 
@@ -72,11 +80,28 @@ def _lengths_change(model, tendon, before, after):
     return abs(model.length(i, before) - model.length(i, after))
 
 
+def _hold(x0, xg, yg, ymax, spill=0.0):
+    """The goal of joint x for a step whose extensor (the INTR, the thumb's EPL) extends x and
+    joint y by one fraction of their way to rest: ``xg``, or ``x0`` (x held where it is)
+    where x is at most HOLD_DEG above its goal and the fraction x needs would take y where
+    flexing it beforehand cannot land it (``yg`` beyond ``ymax`` after the fraction), or
+    would move ``spill`` (the thumb's metacarpal abduction, which this network does not
+    restore) by more than HOLD_DEG. Without the hold, the 0.45 degrees of DIP flexion a
+    stray FDP pull leaves in the letter M (PIP flexed, DIP straight) take the PIP's 87
+    degrees home with them, and the next step flexes it again."""
+    if xg < x0 - EPS and x0 - xg <= HOLD_DEG:
+        keep = xg / x0
+        if keep <= EPS or yg / keep > ymax or (1.0 - keep) * spill > HOLD_DEG:
+            return x0
+    return xg
+
+
 def _finger_flex(model, q, goal):
     """{tendon: activation} of FDP FDS DOR EDC INTR (see the module's text)."""
     m0, p0, d0 = q[0], q[1], q[2]
     mg, pg, dg = goal[0], goal[1], goal[2]
     pmax, dmax = model.hi[1], model.hi[2]
+    pg, dg = _hold(p0, pg, dg, dmax), _hold(d0, dg, pg, pmax)
     out = dict.fromkeys(("FDP", "FDS", "DOR", "EDC", "INTR"), 0.0)
     p1, d1, f = p0, d0, 0.0
     if pg >= p0 - EPS and dg >= d0 - EPS:
@@ -127,6 +152,7 @@ def _thumb_flex(model, q, goal):
     m0, i0 = q[2], q[4]
     cg, mg, ig = goal[0], goal[2], goal[4]
     mmax, imax = model.hi[2], model.hi[4]
+    mg, ig = _hold(m0, mg, ig, imax, q[1]), _hold(i0, ig, mg, mmax, q[1])
     out = dict.fromkeys(("FPL", "FPB", "OP", "EPL", "EPB"), 0.0)
     f = 0.0
     if ig < i0 - EPS:
@@ -216,12 +242,15 @@ def _step(model, q, flex, abd, a_flex, a_abd):
     return apply_activations(model, q, abd, a_abd, GAIN_NOISE)
 
 
-def teach_step(model, q, goal):
+def teach_step(model, q, goal, cap=1.0):
     """The teacher's step of the whole digit, as ``AHNN.step`` takes it: both networks'
     activations from ``q`` (arrays in the networks' tendon order), then applied, flexion
     first (:func:`_step`). The activations are :func:`teach`'s, each pull raised to MARGIN
-    times itself (at most 1) where that leaves the step's end where it was. Returns
-    (flexion activations, abduction activations, the joint angles after the step)."""
+    times itself (at most ``cap``) where that leaves the step's end where it was. A gain
+    network's labels take ``cap`` = MARGIN: its output is clipped to 1, so a full pull
+    (the INTR straightening a fist) taught as 1.3 still lands where one taught as 1 lands
+    only if the network hits 1 exactly. Returns (flexion activations, abduction
+    activations, the joint angles after the step)."""
     flex, abd = network_tendons(model.digit)
     q, goal = model.clamp(q), model.clamp(goal)
     exact = [teach(model, q, goal, flex), teach(model, q, goal, abd)]
@@ -230,7 +259,7 @@ def teach_step(model, q, goal):
     for k, acts in enumerate(exact):
         for i in np.flatnonzero(acts > 0.0):
             trial = [a.copy() for a in exact]
-            trial[k][i] = min(1.0, acts[i] * MARGIN)
+            trial[k][i] = min(cap, acts[i] * MARGIN)
             if np.max(np.abs(_step(model, q, flex, abd, *trial) - end)) <= EPS:
                 raised[k][i] = trial[k][i]
     # Each raise alone changes nothing; together they could (one's excess spilling where
