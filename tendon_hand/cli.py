@@ -81,6 +81,8 @@ def _cmd_train(args):
         raise InputError("--seeds and --lengths go with --thesis")
     if args.form == "gain":
         return _train_gain(args)
+    if args.restarts is not None:
+        raise InputError("--restarts goes with --form gain")
     from .core.ahnn import KINDS
     from .core.tendons import hand_models
     from .core.training import train_digit_net
@@ -116,7 +118,7 @@ def _train_gain(args):
     from .core.ahnn import KINDS, weights_dir, weights_path
     from .core.commands import load_database
     from .core.coverage import command_poses, coverage_pairs, settings
-    from .core.gaintraining import train_digit
+    from .core.gaintraining import RESTARTS, train_digit
     from .core.solver import Hand
     from .core.weights import save_weights
 
@@ -124,14 +126,24 @@ def _train_gain(args):
     poses, config = command_poses(load_database()[0], hand), settings()
     directory = Path(args.weights_dir) if args.weights_dir else weights_dir("gain")
     directory.mkdir(parents=True, exist_ok=True)
+    restarts = RESTARTS if args.restarts is None else args.restarts
     for digit in [args.digit] if args.digit else list(hand.models):
         model = hand.models[digit]
-        pairs = coverage_pairs(model, poses, seed=args.seed, config=config)
-        nets, metas = train_digit(model, pairs, heldout_share=config["heldout_share"],
-                                  seed=[config["seed"], args.seed], max_seconds=args.max_seconds,
-                                  log=lambda line: print(line, file=sys.stderr))
+        best, tried = None, []
+        # Each restart draws its own pairs, held-out share and initial weights; the one
+        # whose networks reach the most of its held-out pairs is kept.
+        for seed in range(args.seed, args.seed + restarts):
+            pairs = coverage_pairs(model, poses, seed=seed, config=config)
+            nets, metas = train_digit(model, pairs, heldout_share=config["heldout_share"],
+                                      seed=[config["seed"], seed], max_seconds=args.max_seconds,
+                                      log=lambda line: print(line, file=sys.stderr))
+            reached = metas["flex"]["heldout_pairs_reached"]
+            tried.append({"seed": seed, "heldout_pairs_reached": reached})
+            if best is None or reached > best[0]:
+                best = (reached, nets, metas)
         for kind in KINDS:
-            save_weights(weights_path(digit, kind, directory), nets[kind], metas[kind])
+            save_weights(weights_path(digit, kind, directory), best[1][kind],
+                         {**best[2][kind], "restarts": tried})
     return 0
 
 
@@ -410,6 +422,9 @@ def build_parser():
                            help="time limit per network (default: until its target E, "
                                 "docs/networks.md; with --thesis 120 s; with --form gain "
                                 "per training: the first and each DAgger round)")
+            p.add_argument("--restarts", type=_count, default=None,
+                           help="with --form gain: trainings per digit, seeds --seed and up; "
+                                "the one reaching the most held-out pairs is kept (default 2)")
             p.add_argument("--digit", choices=DIGITS, help="only this digit")
             p.add_argument("--kind", choices=("flex", "abd"), help="only this network kind")
             p.add_argument("--coverage", choices=("add", "only"), default=None,

@@ -93,6 +93,9 @@ def test_dagger_rounds_train_on_the_states_the_networks_reach():
                               rounds=1, log=lines.append)
     runs = metas["flex"]["runs"]
     assert len(runs) == 2 and runs[1]["patterns"] > runs[0]["patterns"]
+    kept = runs[metas["flex"]["kept_round"]]["heldout_pairs_reached"]
+    assert metas["flex"]["heldout_pairs_reached"] == kept == max(
+        r["heldout_pairs_reached"] for r in runs)
     assert "round 1" in lines[-1]
     # The trained networks move the digit toward its goals from the held-out pairs' starts.
     ahnn = digit_ahnn(model, nets)
@@ -121,6 +124,37 @@ def test_cli_refuses_the_thesis_forms_options_for_the_gain_form(capsys):
     assert main(["train", "--form", "gain", "--kind", "flex"]) == 2
     assert "--kind, --coverage, --mode, --hidden and --patterns-dir go with --form thesis" \
         in capsys.readouterr().err
+
+
+def test_cli_keeps_the_restart_that_reaches_the_most_held_out_pairs(tmp_path, monkeypatch,
+                                                                    capsys):
+    from tendon_hand.cli import main
+    from tendon_hand.core import gaintraining
+    from tendon_hand.core.weights import load_weights
+
+    reached = {3: 40, 4: 90, 5: 60}  # by seed
+    seen = []
+
+    def fake_train(model, pairs, *, heldout_share, seed, max_seconds, log):
+        seen.append((seed[1], len(pairs.starts), pairs.starts[0].tolist()))
+        nets = {kind: GainNetwork.initial(14, 3, n, seed=seed[1])
+                for kind, n in (("flex", 5), ("abd", 2))}
+        return nets, {kind: {"digit": model.digit, "kind": kind, "seed": seed,
+                             "heldout_pairs_reached": reached[seed[1]]} for kind in nets}
+
+    monkeypatch.setattr(gaintraining, "train_digit", fake_train)
+    assert main(["train", "--form", "gain", "--digit", "pinky", "--seed", "3", "--restarts",
+                 "3", "--weights-dir", str(tmp_path)]) == 0
+    assert [s[0] for s in seen] == [3, 4, 5]
+    assert seen[0][2] != seen[1][2]  # each restart draws its own pairs
+    net, meta = load_weights(tmp_path / "pinky_flex.npz")
+    np.testing.assert_array_equal(net.V, GainNetwork.initial(14, 3, 5, seed=4).V)
+    assert meta["heldout_pairs_reached"] == 90
+    assert meta["restarts"] == [{"seed": s, "heldout_pairs_reached": r}
+                                for s, r in reached.items()]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["pinky_abd.npz", "pinky_flex.npz"]
+    assert main(["train", "--restarts", "2", "--digit", "pinky"]) == 2
+    assert "--restarts goes with --form gain" in capsys.readouterr().err
 
 
 def test_evaluate_reports_the_form_it_measured(capsys):

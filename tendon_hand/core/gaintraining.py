@@ -18,7 +18,7 @@ import numpy as np
 
 from .ahnn import AHNN, KINDS, REACHED_DEG, DigitNets
 from .anatomy import tendons
-from .coverage import heldout_draw, network_tendons, teach_step, teacher_path
+from .coverage import MARGIN, heldout_draw, network_tendons, teach_step, teacher_path
 from .gainnet import GainNetwork, error, fit, inputs
 from .weights import data_hash
 
@@ -30,6 +30,9 @@ ROUND_RATE = 0.003  # a DAgger round goes on from the weights it has: a gentler 
 # round 4 (docs/networks.md)
 ROUNDS = {"thumb": 8, "index": 4, "middle": 4, "ring": 4, "pinky": 4}
 ROLLOUT_STEPS = 4  # a transition's network steps (one, then at most 3 feedback steps)
+# Trainings per digit from different seeds (``train --form gain --restarts``): one seed's
+# networks reached 918 of the index's letter pairs, another's 1045 (docs/networks.md).
+RESTARTS = 2
 
 
 class Features:
@@ -48,7 +51,7 @@ def _labelled(model, features, states, goals):
     """{kind: (X, Delta, T)}: the inputs of each state and the teacher's activations there."""
     out = {k: ([], [], []) for k in KINDS}
     for q, goal in zip(states, goals, strict=True):
-        for kind, target in zip(KINDS, teach_step(model, q, goal)[:2], strict=True):
+        for kind, target in zip(KINDS, teach_step(model, q, goal, MARGIN)[:2], strict=True):
             x, delta = features(kind, q, goal)
             out[kind][0].append(x)
             out[kind][1].append(delta)
@@ -143,10 +146,12 @@ def train_digit(model, pairs, *, heldout_share, seed, hidden=None, rounds=None,
         metas[kind] = {"digit": model.digit, "kind": kind, "seed": seed,
                        "training_mode": "gain-varpro-dagger", "rounds": rounds,
                        "kept_round": best[2], "heldout_pairs": len(heldout),
+                       "heldout_pairs_reached": best[0],
                        "data_hash": data_hash(np.concatenate([X, Delta], axis=1), T),
                        "final_E": error(nets[kind], X, Delta, T), "runs": runs[kind],
                        "tendons": list(network_tendons(model.digit)[KINDS.index(kind)])}
     return nets, metas
 
 
-__all__ = ["EPOCHS", "HIDDEN", "ROUNDS", "Features", "digit_ahnn", "train_digit"]
+__all__ = ["EPOCHS", "HIDDEN", "RESTARTS", "ROUNDS", "Features", "digit_ahnn",
+           "train_digit"]
