@@ -2,7 +2,8 @@
 
 ``AHNN.hand_activations`` (two stacked forwards, inputs assembled from the tendon lengths)
 and the same ten networks run one forward each, against the least numpy must do for the same
-nets, two bare ``dot`` calls per net on arrays of the same shapes, in the same run.
+nets, two bare ``dot`` calls per net on arrays of the same shapes, in the same run; then the
+gain form's ten networks the same way.
 Run: ``python bench/bench_ahnn.py``.
 """
 
@@ -57,6 +58,26 @@ def main():
     base, cand = side_by_side(bare_dots, separate, number=2000)
     record("ahnn.hand_command_separate", "the same activations with one forward per network "
            "(ten forwards) vs 20 bare ndarray.dot calls of the same shapes", base, cand)
+
+    # The gain form (the default): ten forwards one by one, each a hidden layer and a gain
+    # matrix; its memo is cleared per call so that every call computes.
+    gain = AHNN.load(form="gain")
+    gain_shapes = [(net.V[:, :-1], net.W.reshape(-1, net.W.shape[2])[:, :-1]) for d in DIGITS
+                   for net in (gain.nets[d].flex, gain.nets[d].abd)]
+    gain_inputs = [(np.ones(V.shape[1]), np.ones(W.shape[1])) for V, W in gain_shapes]
+
+    def gain_bare_dots():
+        return [(V.dot(x), W.dot(y)) for (V, W), (x, y) in zip(gain_shapes, gain_inputs,
+                                                               strict=True)]
+
+    def gain_hand():
+        gain._memos.clear()
+        return gain.hand_activations(now, goal)
+
+    base, cand = side_by_side(gain_bare_dots, gain_hand, number=2000)
+    record("ahnn.hand_command_gain", "AHNN.hand_activations of the same command with the "
+           "shipped gain-form networks (80 + 10 hidden; ten forwards, memo cleared per call) "
+           "vs 20 bare ndarray.dot calls of their shapes", base, cand)
 
 
 if __name__ == "__main__":

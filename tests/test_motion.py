@@ -89,11 +89,12 @@ def test_the_last_phase_a_digit_needed():
 
 
 def test_a_correction_runs_during_the_movement_not_after_it():
-    """A to C, B to N and C to O at 120 fps (shipped networks): the index finger's network
+    """A to M, B to N and C to O at 120 fps (shipped networks): the index finger's network
     step misses, and the further steps or the last resort turn a joint back. Shown after the
-    step, that was a second movement (two, three velocity peaks); run during it, one."""
+    step, that was a second movement (two, three velocity peaks); run during it, one. (A to
+    C was the first pair until the networks reached it in one step.)"""
     db, _ = load_database()
-    pairs = [("A", "C"), ("B", "N"), ("C", "O")]
+    pairs = [("A", "M"), ("B", "N"), ("C", "O")]
     records = motion.pair_motion(db, Hand(default_spec()), pairs, fps=120.0)
     index = [r for r in records if r["digit"] == "index"]
     assert [(r["from"], r["to"]) for r in index] == pairs

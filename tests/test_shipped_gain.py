@@ -8,7 +8,7 @@ from tendon_hand.core.ahnn import AHNN, KINDS, THRESHOLD, weights_dir, weights_p
 from tendon_hand.core.anatomy import DIGITS
 from tendon_hand.core.commands import load_database
 from tendon_hand.core.gainnet import GainNetwork
-from tendon_hand.core.gaintraining import ROUNDS
+from tendon_hand.core.gaintraining import RESTARTS, ROUNDS
 from tendon_hand.core.solver import Hand
 from tendon_hand.core.spec import default_spec
 from tendon_hand.core.weights import load_weights
@@ -16,12 +16,12 @@ from tendon_hand.core.weights import load_weights
 HAND = Hand(default_spec())
 DB, _ = load_database()
 GAIN, THESIS = AHNN.load(), AHNN.load(form="thesis")
-# Letter pairs reached of those that move the digit (docs/networks.md: 68.0, 77.5, 80.5,
-# 84.1, 90.0 %), less a margin for another CPU's last bits.
-FLOOR = {"thumb": 0.66, "index": 0.75, "middle": 0.78, "ring": 0.82, "pinky": 0.88}
+# Letter pairs reached of those that move the digit (docs/networks.md: 67.3, 88.1, 84.8,
+# 87.3, 94.7 %), less a margin for another CPU's last bits.
+FLOOR = {"thumb": 0.65, "index": 0.86, "middle": 0.82, "ring": 0.85, "pinky": 0.92}
 # The index's letter pairs under the gain form's noise floor against the thesis form's
-# (docs/networks.md: 919 against 874)
-NOISE_GAIN = 1.03
+# (docs/networks.md: 1045 against 911)
+NOISE_GAIN = 1.10
 
 
 @pytest.fixture(scope="module")
@@ -42,6 +42,12 @@ def test_the_default_networks_are_the_gain_form():
             assert 0 <= meta["kept_round"] <= meta["rounds"] == ROUNDS[digit]
             reached = [run["heldout_pairs_reached"] for run in meta["runs"]]
             assert reached[meta["kept_round"]] == max(reached)  # the best round was kept
+            # and the best of the restarts, each seed once
+            restarts = meta["restarts"]
+            assert [r["seed"] for r in restarts] == list(range(RESTARTS))
+            assert meta["seed"][1] in range(RESTARTS)
+            assert meta["heldout_pairs_reached"] == max(reached) == max(
+                r["heldout_pairs_reached"] for r in restarts)
 
 
 @pytest.mark.parametrize("digit", DIGITS)
