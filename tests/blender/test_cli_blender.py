@@ -203,22 +203,20 @@ def test_a_run_failing_midway_leaves_none_of_its_outputs(tmp_path):
 
 
 def test_ctrl_c_stops_signing_and_leaves_no_output(tmp_path):
-    import random
     import signal
-    import string
 
     env = dict(os.environ, PYTHONPATH=str(REPO))
     # Long enough that planning is still going when the signal comes, on a busy machine
-    # too: 200 seeded random words of letters and digits, most of the 1296 letter pairs,
-    # 4.2 s of planning here. (A pangram repeated 12 times plans its few pairs once, 0.6 s,
-    # and once ran to the end in a clean-clone CI run: exit status 0.)
-    rng = random.Random(0)
-    symbols = string.ascii_lowercase + string.digits
-    text = " ".join("".join(rng.choice(symbols) for _ in range(7)) for _ in range(200))
+    # too (35 letters plan in a fraction of a second).
+    text = " ".join(["the quick brown fox jumps over the lazy dog"] * 12)
+    # A job started in the background by a non-interactive shell (a CI runner's, say)
+    # inherits SIGINT ignored, and Python then leaves it ignored: the child gets the
+    # default disposition back, as in a terminal where a user presses Ctrl+C.
     process = subprocess.Popen(
         [sys.executable, "-m", "tendon_hand", "sign", text, "--out", "fox.blend",
          "--landmarks", "fox.json"], cwd=tmp_path, env=env,
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     for line in process.stderr:  # not a terminal: progress comes as a line per tenth
         if "planning 0%" in line:
             process.send_signal(signal.SIGINT)
