@@ -175,7 +175,8 @@ def _train_thesis(args):
                              ("--digit", args.digit), ("--seed", args.seed != 0),
                              ("--weights-dir", args.weights_dir),
                              ("--patterns-dir", args.patterns_dir),
-                             ("--coverage", args.coverage), ("--form", args.form)))
+                             ("--coverage", args.coverage), ("--form", args.form),
+                             ("--restarts", args.restarts)))
     train_thesis(hand_models(_spec(args)), seeds=args.seeds, lengths=args.lengths,
                  max_seconds=args.max_seconds or 120.0, nets=_THESIS_NETS[args.kind],
                  directory=_runs_dir(args))

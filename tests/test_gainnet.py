@@ -195,6 +195,7 @@ def test_unknown_forms_and_thesis_options_are_refused(capsys):
     with pytest.raises(InputError, match="gain, thesis"):
         AHNN.load(weights_dir("thesis"), form="Gain")
     for argv, says in ((["train", "--thesis", "--form", "gain"], "--form"),
+                       (["train", "--thesis", "--restarts", "2"], "--restarts"),
                        (["evaluate", "--thesis", "--form", "gain"], "--form"),
                        (["train", "--form", "gain", "--seeds", "4"],
                         "--seeds and --lengths go with --thesis")):
