@@ -9,7 +9,7 @@ from tendon_hand.core import coverage as cov
 from tendon_hand.core.ahnn import AHNN, KINDS, weights_dir, weights_path
 from tendon_hand.core.anatomy import DIGITS, tendons
 from tendon_hand.core.errors import SpecError
-from tendon_hand.core.gainnet import GainNetwork, error, fit
+from tendon_hand.core.gainnet import GainNetwork, error, fit, input_size, inputs
 from tendon_hand.core.gaintraining import Features, digit_ahnn, train_digit
 from tendon_hand.core.generalisation import random_postures
 from tendon_hand.core.network import Network
@@ -20,7 +20,7 @@ from tendon_hand.core.weights import load_weights, save_weights
 HAND = Hand(default_spec())
 
 
-def random_net(seed, n_in=14, hidden=6, k=5):
+def random_net(seed, n_in=21, hidden=6, k=5):
     rng = np.random.default_rng(seed)
     return GainNetwork(rng.normal(size=(hidden, n_in + 1)), rng.normal(size=(k, k, hidden + 1)))
 
@@ -29,14 +29,14 @@ def random_net(seed, n_in=14, hidden=6, k=5):
 @given(st.integers(0, 10_000))
 def test_the_output_is_zero_at_the_goal_whatever_the_weights(seed):
     net = random_net(seed)
-    x = np.random.default_rng(seed).uniform(0, 1, 14)
+    x = np.random.default_rng(seed).uniform(0, 1, 21)
     assert not net.forward(x, np.zeros(5)).any()
 
 
 def test_one_forward_is_the_clipped_batch_forward():
     net = random_net(1)
     rng = np.random.default_rng(2)
-    X, Delta = rng.uniform(0, 1, (20, 14)), rng.uniform(-0.5, 0.5, (20, 5))
+    X, Delta = rng.uniform(0, 1, (20, 21)), rng.uniform(-0.5, 0.5, (20, 5))
     batch = np.clip(net.forward_batch(X, Delta), 0, 1)
     assert 0 < np.count_nonzero(batch) < batch.size  # some pulls, some clipped to 0
     for x, d, want in zip(X, Delta, batch, strict=True):
@@ -61,7 +61,7 @@ def test_weight_files_keep_the_form(tmp_path):
     net = random_net(6)
     path = tmp_path / "index_flex.npz"
     meta = save_weights(path, net, {"digit": "index"})
-    assert meta["form"] == "gain" and meta["architecture"] == [14, 6, 5]
+    assert meta["form"] == "gain" and meta["architecture"] == [21, 6, 5]
     back, meta = load_weights(path)
     assert isinstance(back, GainNetwork) and meta["digit"] == "index"
     np.testing.assert_array_equal(back.V, net.V)
@@ -76,10 +76,21 @@ def test_a_weights_folder_of_the_other_form_is_refused(tmp_path):
     for digit in DIGITS:
         for kind, k in zip(KINDS, (5, 2), strict=True):
             save_weights(weights_path(digit, kind, tmp_path),
-                         GainNetwork.initial(2 * len(tendons(digit)), 3, k))
+                         GainNetwork.initial(input_size(len(tendons(digit))), 3, k))
     assert AHNN.load(tmp_path).form == "gain"
-    save_weights(weights_path("ring", "abd", tmp_path), GainNetwork.initial(10, 3, 2))
+    save_weights(weights_path("ring", "abd", tmp_path), GainNetwork.initial(21, 3, 3))
     with pytest.raises(SpecError, match="ring_abd.npz.*does not fit"):
+        AHNN.load(tmp_path)
+
+
+def test_gain_weights_from_before_the_direction_input_ask_to_be_retrained(tmp_path):
+    for digit in DIGITS:
+        for kind, k in zip(KINDS, (5, 2), strict=True):
+            save_weights(weights_path(digit, kind, tmp_path),
+                         GainNetwork.initial(input_size(len(tendons(digit))), 3, k))
+    save_weights(weights_path("thumb", "flex", tmp_path), GainNetwork.initial(16, 3, 5))
+    with pytest.raises(SpecError, match=r"thumb_flex.npz.*reads 16 inputs; a gain network of "
+                       r"the thumb reads 24 .*retrain it with 'train --form gain'"):
         AHNN.load(tmp_path)
 
 
@@ -107,15 +118,35 @@ def test_dagger_rounds_train_on_the_states_the_networks_reach():
     assert closer >= 6  # of 8
 
 
-def test_features_are_all_lengths_and_the_networks_length_change():
+def test_features_are_all_lengths_the_changes_direction_and_the_networks_length_change():
     model = HAND.models["thumb"]
     f = Features(model)
     q, goal = np.zeros(5), model.clamp(model.hi)
     x, delta = f("abd", q, goal)
-    assert x.shape == (16,) and delta.shape == (2,)
+    assert x.shape == (24,) == (input_size(8),) and delta.shape == (2,)
+    change = model.lengths(goal) - model.lengths(q)
     np.testing.assert_allclose(x[:8], model.lengths(goal))
+    np.testing.assert_allclose(x[8:16], model.lengths(q))
+    np.testing.assert_allclose(x[16:], change / np.linalg.norm(change))
     rows = [model.tendon_index(t) for t in ("APL", "AP")]
-    np.testing.assert_allclose(delta, model.lengths(goal)[rows] - model.lengths(q)[rows])
+    np.testing.assert_allclose(delta, change[rows])
+
+
+def test_the_direction_input_tells_a_hairs_change_apart_from_its_opposite():
+    """Goal and current lengths 1e-6 apart: the direction is still a unit vector, and the
+    opposite change has the opposite one (tanh units reading the lengths could not tell)."""
+    lengths = np.linspace(0.2, 0.8, 7)
+    step = np.array([1.0, -2.0, 0.0, 0.5, 0.0, 0.0, 1.0]) * 1e-6
+    there, _ = inputs(lengths + step, lengths, [0, 1])
+    back, delta = inputs(lengths - step, lengths, [0, 1])
+    np.testing.assert_allclose(np.linalg.norm(there[14:]), 1.0)
+    np.testing.assert_allclose(there[14:], -back[14:])
+    np.testing.assert_allclose(delta, -step[:2])
+    # At the goal the direction is 0 (and the activations with it)
+    x, delta = inputs(lengths, lengths, [0, 1])
+    assert not x[14:].any() and not delta.any()
+    batch, _ = inputs(np.stack([lengths + step, lengths]), np.stack([lengths, lengths]), [0])
+    np.testing.assert_allclose(batch, np.stack([there, x]))
 
 
 def test_cli_refuses_the_thesis_forms_options_for_the_gain_form(capsys):
@@ -172,7 +203,7 @@ def test_evaluate_reports_the_form_it_measured(capsys):
 
 def test_assigned_weights_refresh_the_forward_pass_and_the_stamp():
     net = random_net(8)
-    x, d = np.random.default_rng(9).uniform(0, 1, 14), np.full(5, 0.2)
+    x, d = np.random.default_rng(9).uniform(0, 1, 21), np.full(5, 0.2)
     stamp = net.stamp
     with pytest.raises(ValueError):
         net.V[0, 0] += 1.0  # read-only: a change in place would bypass the refresh
@@ -180,8 +211,8 @@ def test_assigned_weights_refresh_the_forward_pass_and_the_stamp():
     assert net.stamp is not stamp
     np.testing.assert_allclose(net.forward(x, d), np.clip(net.forward_batch(x[None], d[None])[0],
                                                           0, 1), atol=1e-12)
-    ahnn = digit_ahnn(HAND.models["index"], {"flex": GainNetwork.initial(14, 3, 5),
-                                             "abd": GainNetwork.initial(14, 3, 2)})
+    ahnn = digit_ahnn(HAND.models["index"], {"flex": GainNetwork.initial(21, 3, 5),
+                                             "abd": GainNetwork.initial(21, 3, 2)})
     model, q, goal = HAND.models["index"], np.zeros(4), np.array([30.0, 40, 20, 0])
     before = ahnn.activations(model, q, goal)
     ahnn.nets["index"].flex.W = -np.ones((5, 5, 4))  # every length shortens: pulls

@@ -16,12 +16,12 @@ from tendon_hand.core.weights import load_weights
 HAND = Hand(default_spec())
 DB, _ = load_database()
 GAIN, THESIS = AHNN.load(), AHNN.load(form="thesis")
-# Letter pairs reached of those that move the digit (docs/networks.md: 67.3, 88.1, 84.8,
-# 87.3, 94.7 %), less a margin for another CPU's last bits.
-FLOOR = {"thumb": 0.65, "index": 0.86, "middle": 0.82, "ring": 0.85, "pinky": 0.92}
-# The index's letter pairs under the gain form's noise floor against the thesis form's
-# (docs/networks.md: 1045 against 911)
-NOISE_GAIN = 1.10
+# Letter pairs reached of those that move the digit (docs/networks.md: 81.3, 94.1, 93.1,
+# 95.8, 99.4 %), less a margin for another CPU's last bits.
+FLOOR = {"thumb": 0.79, "index": 0.92, "middle": 0.91, "ring": 0.93, "pinky": 0.97}
+# The hand's letter pairs under the gain form's noise floor against the thesis form's
+# (docs/networks.md: 4743 against 4567, the pinky 865 against 743)
+NOISE_GAIN = 1.02
 
 
 @pytest.fixture(scope="module")
@@ -66,13 +66,15 @@ def test_signing_moves_fewer_digits_by_the_last_resort_with_the_gain_form():
     assert counts["gain"]["lengths"] < 0.6 * counts["thesis"]["lengths"]
 
 
-def test_the_gain_forms_own_noise_floor_reaches_more_index_transitions(transitions):
+def test_the_gain_forms_own_noise_floor_reaches_more_letter_transitions(transitions):
     # Under the thesis form's floor (THRESHOLD: the FDP's pull for 0.45 degrees of DIP) the
     # last feedback pulls are dropped and transitions stall just outside REACHED_DEG.
     floored = AHNN.load()
     floored.noise = THRESHOLD
     poses = gen.resolved_poses(DB, HAND)
-    stalled = gen.letter_transitions(floored, HAND, poses, digits=("index",))["index"]
-    gain = transitions["gain"]["index"]
-    assert stalled["moved"] == gain["moved"]
-    assert gain["reached"] >= NOISE_GAIN * stalled["reached"]
+    stalled = gen.letter_transitions(floored, HAND, poses)
+    gain = transitions["gain"]
+    assert all(stalled[d]["moved"] == gain[d]["moved"] for d in DIGITS)
+    assert sum(gain[d]["reached"] for d in DIGITS) >= \
+        NOISE_GAIN * sum(stalled[d]["reached"] for d in DIGITS)
+    assert gain["pinky"]["reached"] > 1.1 * stalled["pinky"]["reached"]

@@ -509,11 +509,11 @@ def test_a_transition_planned_under_one_noise_floor_is_not_reused_under_another(
     from tendon_hand.core.ahnn import THRESHOLD
 
     ahnn = AHNN.load()
-    first = signing.plan_signing("COX", db, hand, ahnn=ahnn)
+    first = signing.plan_signing("CAB", db, hand, ahnn=ahnn)
     ahnn.noise = THRESHOLD
-    floored = signing.plan_signing("COX", db, hand, ahnn=ahnn)
+    floored = signing.plan_signing("CAB", db, hand, ahnn=ahnn)
     ahnn.noise = None  # the form's own floor again
-    again = signing.plan_signing("COX", db, hand, ahnn=ahnn)
+    again = signing.plan_signing("CAB", db, hand, ahnn=ahnn)
 
     def steps(timeline):
         return [t["digits"]["index"]["drive_steps"] for t in timeline.transitions[1:-1]]

@@ -20,6 +20,7 @@ import numpy as np
 
 from .anatomy import DIGITS, FINGERS, tendons
 from .gainnet import GainNetwork
+from .gainnet import input_size as gain_input_size
 from .gainnet import inputs as gain_inputs
 from .network import NetworkStack
 from .patterns import NETS, net_for
@@ -242,7 +243,14 @@ class AHNN:
                 if gain != (form == "gain"):
                     raise SpecError(path, f"a {'gain' if gain else 'thesis'}-form network "
                                     f"where {form}-form networks were asked for")
-                n_in = 2 * len(tendons(digit)) if gain else 2 * k
+                n_in = gain_input_size(len(tendons(digit))) if gain else 2 * k
+                if gain and net.shape[0] != n_in:
+                    # 2 * 7 or 2 * 8: trained before the direction input (2026-12-25)
+                    raise SpecError(path, f"the network reads {net.shape[0]} inputs; a gain "
+                                    f"network of the {digit} reads {n_in} (goal, current "
+                                    f"lengths and the change's direction of its "
+                                    f"{len(tendons(digit))} tendons): retrain it with "
+                                    f"'train --form gain'")
                 if net.shape[0] != n_in or net.shape[2] != k:
                     raise SpecError(path, f"network shape {net.shape} does not fit the {k} "
                                     f"tendons {', '.join(spec.tendons)}")

@@ -11,9 +11,14 @@ again.
 
 Vocabulary
 ----------
-x       hidden input: goal then current normalised lengths of every tendon of the digit
-        (``anatomy.tendons`` order; 14 for a finger, 16 for the thumb). All of them: the
-        abduction's range depends on the MCP, which only the flexion tendons tell.
+x       hidden input: goal lengths, current lengths and the direction of the change left
+        (goal minus current over its Euclidean norm), each of every tendon of the digit
+        (``anatomy.tendons`` order; 21 numbers for a finger, 24 for the thumb). All the
+        tendons: the abduction's range depends on the MCP, which only the flexion tendons
+        tell. The direction: near the goal the teacher's step is its size times what its
+        direction asks (which joints flex, which extend), and tanh units reading goal and
+        current alone cannot tell the direction where the two nearly agree
+        (docs/networks.md).
 delta   goal minus current length of the network's own tendons (its ``tendons`` order).
 V       (n_hidden, n_in + 1) input -> hidden weights, bias last; hidden y = tanh(V [x, 1]).
 W       (n_out, n_out, n_hidden + 1): K[i, j] = W[i, j] . [y, 1].
@@ -32,12 +37,21 @@ import numpy as np
 # Tikhonov weight of the W solve, relative to the mean diagonal of the normal equations when
 # that is above 1: keeps the solve well posed where a gain is unused.
 RIDGE = 1e-6
+TINY = 1e-12  # a change left smaller than this has no direction
 
 
 def inputs(goal, current, rows):
     """A gain network's (x, delta) from all of a digit's goal and current lengths (1-D for one
     posture, or one row per posture); ``rows``: the network's tendons among them."""
-    return np.concatenate((goal, current), axis=-1), goal[..., rows] - current[..., rows]
+    change = goal - current
+    size = np.sqrt(np.sum(change * change, axis=-1, keepdims=True))
+    direction = change / np.maximum(size, TINY)  # 0 at the goal, where delta is 0 too
+    return np.concatenate((goal, current, direction), axis=-1), change[..., rows]
+
+
+def input_size(n_tendons):
+    """The hidden layer's inputs for a digit of ``n_tendons`` tendons (``inputs``'s x)."""
+    return 3 * n_tendons
 
 
 class GainNetwork:
@@ -167,4 +181,4 @@ def fit(net, X, Delta, T, *, epochs=3000, max_seconds=None, lr=0.01, lr_final=2e
     return best[0], epoch
 
 
-__all__ = ["GainNetwork", "error", "fit", "inputs"]
+__all__ = ["GainNetwork", "error", "fit", "input_size", "inputs"]

@@ -19,7 +19,7 @@ import numpy as np
 from .ahnn import AHNN, KINDS, REACHED_DEG, DigitNets
 from .anatomy import tendons
 from .coverage import MARGIN, heldout_draw, network_tendons, teach_step, teacher_path
-from .gainnet import GainNetwork, error, fit, inputs
+from .gainnet import GainNetwork, error, fit, input_size, inputs
 from .weights import data_hash
 
 HIDDEN = {"flex": 80, "abd": 10}  # hidden units of the shipped gain networks
@@ -99,7 +99,7 @@ def train_digit(model, pairs, *, heldout_share, seed, hidden=None, rounds=None,
             states.append(q)
             state_goals.append(goal)
     data = _labelled(model, features, states, state_goals)
-    n_in = 2 * len(tendons(model.digit))
+    n_in = input_size(len(tendons(model.digit)))
     nets = {k: GainNetwork.initial(n_in, hidden[k], data[k][1].shape[1], seed=seed)
             for k in KINDS}
     runs = {k: [] for k in KINDS}
