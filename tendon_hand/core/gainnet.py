@@ -30,6 +30,7 @@ solve. E is the thesis's: 0.5 * sum of squared output errors.
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -44,8 +45,13 @@ def inputs(goal, current, rows):
     """A gain network's (x, delta) from all of a digit's goal and current lengths (1-D for one
     posture, or one row per posture); ``rows``: the network's tendons among them."""
     change = goal - current
-    size = np.sqrt(np.sum(change * change, axis=-1, keepdims=True))
-    direction = change / np.maximum(size, TINY)  # 0 at the goal, where delta is 0 too
+    if change.ndim == 1:  # signing's case: numpy's reductions cost more on a few numbers
+        size = math.sqrt(change.dot(change))
+        direction = change / (size if size > TINY else TINY)
+    else:
+        size = np.sqrt(np.sum(change * change, axis=-1, keepdims=True))
+        direction = change / np.maximum(size, TINY)
+    # the direction is 0 at the goal, where delta is 0 too
     return np.concatenate((goal, current, direction), axis=-1), change[..., rows]
 
 
