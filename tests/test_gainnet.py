@@ -251,3 +251,19 @@ def test_the_gain_forms_noise_floor_lets_feedback_finish_the_last_degree():
     np.testing.assert_array_equal(apply_activations(model, q, flex, pull, THRESHOLD), q)
     np.testing.assert_allclose(apply_activations(model, q, flex, pull, GAIN_NOISE), goal,
                                atol=1e-6)
+
+
+def test_a_digits_activations_are_its_two_networks_forwards_on_their_own_inputs():
+    """Both gain networks of a digit read one shared hidden input (``AHNN._digit_activations``
+    builds it once); each answers as its own forward on ``inputs`` with its tendons' rows."""
+    ahnn = AHNN.load()
+    rng = np.random.default_rng(12)
+    for digit in DIGITS:
+        model, nets = HAND.models[digit], ahnn.nets[digit]
+        q, goal = random_postures(model, rng, 2)
+        acts = ahnn.activations(model, q, goal)
+        for net, names in ((nets.flex, nets.flex_tendons), (nets.abd, nets.abd_tendons)):
+            rows = [model.tendon_index(t) for t in names]
+            want = net.forward(*inputs(model.lengths(goal), model.lengths(q), rows))
+            np.testing.assert_allclose([acts[t] for t in names], want, atol=1e-12)
+            assert want.any()  # the check compares pulls, not zeros

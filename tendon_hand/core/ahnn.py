@@ -297,10 +297,13 @@ class AHNN:
         if found is not None:
             return dict(found)
         out = {}
+        shared = None  # a gain network's hidden input, the same for both of a digit's
         for net, names in ((nets.flex, nets.flex_tendons), (nets.abd, nets.abd_tendons)):
             index = _rows(digit, tuple(names))
             if isinstance(net, GainNetwork):
-                y = net.forward(*gain_inputs(target, current, index))
+                if shared is None:
+                    shared = gain_inputs(target, current, slice(None))  # (x, all changes)
+                y = net.forward(shared[0], shared[1][index])
                 out.update(zip(names, y.tolist(), strict=True))
                 continue
             x = np.concatenate((target[index], current[index]))
