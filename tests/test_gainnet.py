@@ -165,10 +165,11 @@ def test_cli_keeps_the_restart_that_reaches_the_most_held_out_pairs(tmp_path, mo
 
     reached = {3: 40, 4: 90, 5: 60}  # by seed
     seen = []
+    n_in = input_size(len(tendons("pinky")))
 
     def fake_train(model, pairs, *, heldout_share, seed, max_seconds, log):
         seen.append((seed[1], len(pairs.starts), pairs.starts[0].tolist()))
-        nets = {kind: GainNetwork.initial(14, 3, n, seed=seed[1])
+        nets = {kind: GainNetwork.initial(n_in, 3, n, seed=seed[1])
                 for kind, n in (("flex", 5), ("abd", 2))}
         return nets, {kind: {"digit": model.digit, "kind": kind, "seed": seed,
                              "heldout_pairs_reached": reached[seed[1]]} for kind in nets}
@@ -179,7 +180,7 @@ def test_cli_keeps_the_restart_that_reaches_the_most_held_out_pairs(tmp_path, mo
     assert [s[0] for s in seen] == [3, 4, 5]
     assert seen[0][2] != seen[1][2]  # each restart draws its own pairs
     net, meta = load_weights(tmp_path / "pinky_flex.npz")
-    np.testing.assert_array_equal(net.V, GainNetwork.initial(14, 3, 5, seed=4).V)
+    np.testing.assert_array_equal(net.V, GainNetwork.initial(n_in, 3, 5, seed=4).V)
     assert meta["heldout_pairs_reached"] == 90
     assert meta["restarts"] == [{"seed": s, "heldout_pairs_reached": r}
                                 for s, r in reached.items()]
