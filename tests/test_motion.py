@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from tendon_hand.core import motion
+from tendon_hand.core import motion, signing
+from tendon_hand.core.ahnn import AHNN
 from tendon_hand.core.commands import load_database
 from tendon_hand.core.rotations import smoothstep
 from tendon_hand.core.solver import Hand
@@ -106,8 +107,9 @@ def test_a_correction_runs_during_the_movement_not_after_it():
 def test_frames_are_paced_by_the_joints_ranges():
     """L to W at 120 fps (shipped networks), one of the thumb's fastest CMC flexions of the
     1296 pairs: the CMC crosses its small range (21 degrees) in the time the MCP crosses much
-    of its 75. Paced in shares of the ranges it stays near its human bound (1.15 on
-    2026-12-25; the fastest, K to 0, 1.28); paced in degrees, as before, it got a quarter of
+    of its 75. Paced in shares of the ranges it stays near its human bound (1.15 with the
+    networks first shipped on 2026-12-25, 0.48 with those of its last retraining); paced in
+    degrees, as before, it got a quarter of
     the MCP's time and went 1.93 times the bound (L to M under the FPB's old order,
     docs/motion.md)."""
     db, _ = load_database()
@@ -119,3 +121,44 @@ def test_frames_are_paced_by_the_joints_ranges():
     for r in thumb:
         assert r["peaks"] == 1
         assert r["joint_peak_deg_s"][0] / bound[0] < 1.3  # the CMC's flexion
+
+
+def test_a_transition_the_steps_pace_breaks_is_paced_by_its_own_path():
+    """C to 8 and B to K at 120 fps (shipped networks): the thumb's network step misses by
+    far and the last resort's correction, paced by the step, went through the pose
+    function's stages unevenly: C to 8 had three velocity peaks and its CMC went 1.13 times
+    the human bound, B to K two peaks (2026-12-25). Paced by the transition's own path the
+    thumb stays within the bound, B to K with one peak; the log says which pace ran, and
+    every frame is still the step's point plus the same share of the correction."""
+    db, _ = load_database()
+    hand = Hand(default_spec())
+    bound = motion.human_peak_deg_s(hand.models["thumb"])
+    for text, peaks in (("C8", 2), ("BK", 1)):
+        timeline = signing.plan_signing(text, db, hand, fps=120.0)
+        t = timeline.transitions[1]
+        assert t["digits"]["thumb"]["pace"] in ("range", "degrees")
+        [r] = [r for r in motion.transition_motion(timeline, hand.models, [1])
+               if r["digit"] == "thumb"]
+        assert r["peaks"] <= peaks
+        assert max(np.asarray(r["joint_peak_deg_s"]) / bound) <= 1.0
+
+        # The step's pace, as before, broke the measures the chosen pace keeps.
+        a, b = timeline.index(t["start"]), timeline.index(t["end"])
+        model, ahnn = hand.models["thumb"], AHNN.load()
+        q0, goal = timeline.q["thumb"][a], timeline.q["thumb"][b]
+        acts = ahnn.activations(model, q0, goal)
+        step = signing._Step(q0, signing.network_inbetween(ahnn, model, q0, acts, 1.0), acts)
+        n = b - a
+        samples = min(max(signing.SAMPLES[0], n), signing.SAMPLES[1])
+        stepped, pace = signing._digit_frames(ahnn, model, step, goal, n, samples=samples)
+        assert pace == "step"
+        before = signing._motion_faults(model, q0, stepped[:-1], goal, 120.0)
+        after = signing._motion_faults(model, q0, timeline.q["thumb"][a + 1:b], goal, 120.0)
+        assert after < before and before[:2] > (False, 1)
+        span = np.asarray(model.hi) - np.asarray(model.lo)
+        unit = span if t["digits"]["thumb"]["pace"] == "range" else np.ones_like(span)
+        correction = model.lengths(goal) - model.lengths(step.end)
+        us = signing._even_pace(ahnn, model, step, correction, goal, n, samples, unit)
+        for j, u in enumerate(us, start=a + 1):
+            q, _ = signing._along(ahnn, model, step, correction, u, samples)
+            np.testing.assert_allclose(timeline.q["thumb"][j], q, atol=1e-6)

@@ -228,27 +228,38 @@ def test_no_frame_snaps_a_digit_across_its_transition(db, hand, form):
     whatever the cascade's stages or a slack tendon's swing do. (The frames add to them the
     eased correction, test_inbetweens_are_shares_of_the_network_activations.) The shipped
     networks of both forms (worst 1.03 gain, 1.26 thesis on 2026-12-25): the test session's
-    briefly trained ones differ from run to run, and reached 1.34-1.42."""
+    briefly trained ones differ from run to run, and reached 1.34-1.42.) A transition paced
+    by its own path instead ("range" or "degrees": the step's pace broke the motion
+    measures) goes as evenly along that path, measured in its unit."""
     ahnn = AHNN.load(form=form)
-    worst = 0.0
+    worst, paces = {}, []
     for text in ("CA", "AS", "SA", "CS", "BE", "XO", "MT"):
         timeline = signing.plan_signing(text, db, hand, fps=120, ahnn=ahnn)
         for t in timeline.transitions[1:-1]:
             a, b = timeline.index(t["start"]), timeline.index(t["end"])
-            for digit in t["digits"]:
+            for digit, report in t["digits"].items():
                 model = hand.models[digit]
                 q0, goal = timeline.q[digit][a], timeline.q[digit][b]
-                acts = ahnn.activations(model, q0, goal)
-                full = np.array([acts.get(name, 0.0) for name in model.tendons])
-                k = int(np.argmax(full))
-                shares = timeline.activations[digit][a:b + 1, k] / full[k]
-                q = np.array([signing.network_inbetween(ahnn, model, q0, acts, share)
-                              for share in shares])
                 span = np.where(model.hi > model.lo, model.hi - model.lo, 1.0)
+                pace = report["pace"]
+                paces.append(pace)
+                if pace == "step":
+                    acts = ahnn.activations(model, q0, goal)
+                    full = np.array([acts.get(name, 0.0) for name in model.tendons])
+                    k = int(np.argmax(full))
+                    shares = timeline.activations[digit][a:b + 1, k] / full[k]
+                    q = np.array([signing.network_inbetween(ahnn, model, q0, acts, share)
+                                  for share in shares])
+                else:
+                    q = timeline.q[digit][a:b + 1]
+                    span = span if pace == "range" else np.ones_like(span)
                 steps = np.linalg.norm(np.diff(q / span, axis=0), axis=1)
                 if steps.sum() > 0.05:
-                    worst = max(worst, steps.max() / steps.sum() * (b - a) / 1.5)
-    assert 0.5 < worst < 1.3
+                    share = steps.max() / steps.sum() * (b - a) / 1.5
+                    worst[pace] = max(worst.get(pace, 0.0), share)
+    assert set(paces) <= {"step", "range", "degrees"} and "step" in paces
+    assert 0.5 < worst["step"] < 1.3
+    assert all(0.5 < w < 1.3 for w in worst.values()), worst
 
 
 def test_network_reached_is_reported_per_transition(hello):

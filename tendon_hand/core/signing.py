@@ -56,6 +56,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import motion
 from .ahnn import AHNN, REACHED_DEG, drive
 from .anatomy import DIGITS
 from .errors import InputError
@@ -138,9 +139,7 @@ class _Step:
         # The path is measured in shares of each joint's range: how fast a joint may go
         # scales with its range (docs/motion.md), so a small joint moving alone (the
         # thumb's CMC, 21 degrees) gets as much time per share as a large one.
-        span = np.asarray(model.hi, dtype=float) - np.asarray(model.lo, dtype=float)
-        span[span <= 0.0] = 1.0
-        steps = np.linalg.norm(np.diff(np.array(q_nodes) / span, axis=0), axis=1)
+        steps = np.linalg.norm(np.diff(np.array(q_nodes) / _ranges(model), axis=0), axis=1)
         path = np.concatenate([[0.0], np.cumsum(steps)])
         self.nodes = (np.array(s_nodes), q_nodes, path, jumps)
 
@@ -159,6 +158,14 @@ class _Step:
             return q_nodes[k] + f * (q_nodes[k + 1] - q_nodes[k]), float(shares[k])
         s = float(shares[k] + f * (shares[k + 1] - shares[k]))
         return self.at(ahnn, model, s), s
+
+
+def _ranges(model):
+    """Each joint's range in degrees (1 for a joint without one), the unit paths are
+    measured in."""
+    span = np.asarray(model.hi, dtype=float) - np.asarray(model.lo, dtype=float)
+    span[span <= 0.0] = 1.0
+    return span
 
 
 def _digit_plan(ahnn, model, q0, goal, acts):
@@ -207,8 +214,9 @@ def _closer_steps(q, path, goal):
     return kept
 
 
-def _digit_frames(ahnn, model, step, goal, n, acts_out=None, samples=SAMPLES[0]):
-    """Joint angles of frames 1..n of a transition (frame n is ``goal`` exactly).
+def _digit_frames(ahnn, model, step, goal, n, acts_out=None, samples=SAMPLES[0], fps=None):
+    """Joint angles of frames 1..n of a transition (frame n is ``goal`` exactly), and their
+    pace: "step", or "range" / "degrees" for the path's own length measured so.
 
     The network's step paces the transition: frame j is where its joints have gone
     u = smoothstep(j / n) of its joint path, in shares of each joint's range
@@ -220,23 +228,67 @@ def _digit_frames(ahnn, model, step, goal, n, acts_out=None, samples=SAMPLES[0])
     second movement after it (shown one after another, a correction that turned a joint
     back made a second velocity peak; docs/motion.md).
 
+    Where the step's pace does not suit the correction (the frames, at ``fps``, move a
+    joint faster than its human bound or have more than one velocity peak: a large
+    correction through the pose function's stages), the same path is paced by its own
+    length instead (``_even_pace``), measured in shares of the joints' ranges and in
+    degrees; the pace that moves best (``_motion_faults``) is kept.
+
     ``acts_out`` (n, n_tendons), when given, receives per frame the network step's
     activations times the share of it applied so far (frame n: in full); the correction is
     in the tendon values, not in the activations.
     """
+    if n == 0:
+        return [], "step"
     correction = model.lengths(goal) - model.lengths(step.end)
-    out = []
-    for j in range(1, n + 1):
-        if j == n:
-            q, s = np.array(goal, dtype=float), 1.0
-        else:
-            u = smoothstep(j / n)
-            q, s = step.point(ahnn, model, u, samples)
-            q = model.pose(model.lengths(q) + u * correction)
-        if acts_out is not None:
-            acts_out[j - 1] = [step.activations.get(t, 0.0) * s for t in model.tendons]
-        out.append(q)
-    return out
+    frames = [_along(ahnn, model, step, correction, smoothstep(j / n), samples)
+              for j in range(1, n)]
+    pace = "step"
+    if fps is not None and n > 2 and np.any(correction):
+        faults = _motion_faults(model, step.start, [q for q, _ in frames], goal, fps)
+        if faults[:2] > (False, 1):
+            span = _ranges(model)
+            for name, unit in (("range", span), ("degrees", np.ones_like(span))):
+                even = [_along(ahnn, model, step, correction, u, samples) for u in
+                        _even_pace(ahnn, model, step, correction, goal, n, samples, unit)]
+                found = _motion_faults(model, step.start, [q for q, _ in even], goal, fps)
+                if found < faults:
+                    frames, faults, pace = even, found, name
+    frames.append((np.array(goal, dtype=float), 1.0))
+    if acts_out is not None:
+        for j, (_, s) in enumerate(frames):
+            acts_out[j] = [step.activations.get(t, 0.0) * s for t in model.tendons]
+    return [q for q, _ in frames], pace
+
+
+def _along(ahnn, model, step, correction, u, samples):
+    """(joint angles, the step's share s) at u (0-1) of a transition: the network step's
+    point u of its path plus u of the correction, in tendon lengths."""
+    q, s = step.point(ahnn, model, u, samples)
+    return model.pose(model.lengths(q) + u * correction), s
+
+
+def _even_pace(ahnn, model, step, correction, goal, n, samples, unit):
+    """The u of frames 1..n-1 where the transition's own path (``_along``, sampled at 2n
+    points, at least 24) has gone smoothstep(j / n) of its length, the joints' changes
+    measured in ``unit`` (per joint: its range, or 1 for degrees)."""
+    k = max(2 * n, 24)
+    us = np.linspace(0.0, 1.0, k + 1)
+    path = ([np.asarray(step.start, dtype=float)]
+            + [_along(ahnn, model, step, correction, u, samples)[0] for u in us[1:-1]]
+            + [np.asarray(goal, dtype=float)])
+    length = np.concatenate([[0.0], np.cumsum(np.linalg.norm(
+        np.diff(np.array(path) / unit, axis=0), axis=1))])
+    return np.interp([smoothstep(j / n) * length[-1] for j in range(1, n)], length, us)
+
+
+def _motion_faults(model, start, frames, goal, fps):
+    """(a joint goes faster than its human bound, velocity peaks, the fastest joint over
+    its bound) of a digit's transition frames at ``fps``: lower is more natural."""
+    q = np.vstack([start, *frames, goal])
+    share = np.max(motion.joint_speeds(q, fps).max(axis=0) / motion.human_peak_deg_s(model))
+    return (bool(share > 1.0), motion.velocity_peaks(motion.speed_profile(q, fps)),
+            float(share))
 
 
 # --------------------------------------------------------------------------------------------
@@ -281,13 +333,14 @@ class _Builder:
                 for i in range(a + 1, b + 1):
                     self.q[d][i] = goal[d]
                 continue
-            # A digit's transition is a pure function of its start, goal, frame count and
-            # networks' weights and noise floor; a text repeats most of them (in 1000 random
-            # letters, 931 distinct of 3980), so each is planned once.
+            # A digit's transition is a pure function of its start, goal, frame count, frame
+            # rate (the motion check) and networks' weights and noise floor; a text repeats
+            # most of them (in 1000 random letters, 931 distinct of 3980), so each is
+            # planned once.
             nets = self.ahnn.nets[d]
             memo = model_memo(model, "digit_transition")
             key = (nets.flex.stamp, nets.abd.stamp, self.ahnn.noise, start.tobytes(),
-                   end.tobytes(), n)
+                   end.tobytes(), n, self.fps)
             found = memo.get(key)
             if found is None:
                 if acts is None:  # the whole hand's first activations in one go
@@ -296,8 +349,10 @@ class _Builder:
                         {e: self.models[e].lengths(goal[e]) for e in DIGITS})
                 step, report = _digit_plan(self.ahnn, model, start, end, acts[d])
                 applied = np.zeros((n, len(model.tendons)))
-                frames = _digit_frames(self.ahnn, model, step, end, n, applied, samples)
-                found = memo[key] = (report, np.array(frames).reshape(n, len(start)), applied)
+                frames, pace = _digit_frames(self.ahnn, model, step, end, n, applied,
+                                             samples, self.fps)
+                found = memo[key] = ({**report, "pace": pace},
+                                     np.array(frames).reshape(n, len(start)), applied)
             report, frames, applied = found
             info["digits"][d] = dict(report)
             self.q[d][a + 1:b + 1] = frames

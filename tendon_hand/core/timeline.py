@@ -39,7 +39,9 @@ class Timeline:
         digit had to move) and "digits": {digit: {"network": reached alone, "error_deg":
         after the network's step, "network_motion_share" (the network step's share of the
         digit's joint change, phase by phase end to end), "drive_steps" (the further network
-        steps kept), "set_lengths" (the last resort ran)}} for the digits that moved
+        steps kept), "set_lengths" (the last resort ran), "pace" (what spaced the frames:
+        "step", the network step's path; "range" or "degrees", the transition's own path
+        measured in shares of the joints' ranges or in degrees)}} for the digits that moved
     activations : {digit: ndarray (n_frames, n_tendons)}, per frame the first network
         step's activations times its applied share (zero in holds; the further steps' and
         the last resort's correction is in the tendon values), ``anatomy.tendons`` order
