@@ -228,7 +228,7 @@ def test_no_frame_snaps_a_digit_across_its_transition(db, hand, form):
     whatever the cascade's stages or a slack tendon's swing do. (The frames add to them the
     eased correction, test_inbetweens_are_shares_of_the_network_activations.) The shipped
     networks of both forms (worst 1.03 gain, 1.26 thesis on 2026-12-25): the test session's
-    briefly trained ones differ from run to run, and reached 1.34-1.42.) A transition paced
+    briefly trained ones differ from run to run, and reached 1.34-1.42. A transition paced
     by its own path instead ("range" or "degrees": the step's pace broke the motion
     measures) goes as evenly along that path, measured in its unit."""
     ahnn = AHNN.load(form=form)
