@@ -132,6 +132,27 @@ def test_features_are_all_lengths_the_changes_direction_and_the_networks_length_
     np.testing.assert_allclose(delta, change[rows])
 
 
+def test_labelled_states_give_both_networks_one_input_and_their_own_changes():
+    """A state's x is built once for both networks (``Features.both``); each network gets
+    its own tendons' length changes and the teacher's activations for its tendons."""
+    from tendon_hand.core.gaintraining import _labelled
+
+    model = HAND.models["index"]
+    f = Features(model)
+    rng = np.random.default_rng(3)
+    states, goals = random_postures(model, rng, 4), random_postures(model, rng, 4)
+    data = _labelled(model, f, states, goals)
+    np.testing.assert_array_equal(data["flex"][0], data["abd"][0])
+    for i, (q, goal) in enumerate(zip(states, goals, strict=True)):
+        teacher = cov.teach_step(model, q, goal, cov.MARGIN)
+        for k, kind in enumerate(KINDS):
+            x, delta = f(kind, q, goal)
+            np.testing.assert_allclose(data[kind][0][i], x, atol=1e-12)
+            np.testing.assert_allclose(data[kind][1][i], delta, atol=1e-12)
+            np.testing.assert_allclose(data[kind][2][i], teacher[k], atol=1e-12)
+    assert data["flex"][1].shape == (4, 5) and data["abd"][1].shape == (4, 2)
+
+
 def test_the_direction_input_tells_a_hairs_change_apart_from_its_opposite():
     """Goal and current lengths 1e-6 apart: the direction is still a unit vector, and the
     opposite change has the opposite one (tanh units reading the lengths could not tell)."""

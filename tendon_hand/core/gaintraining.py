@@ -16,7 +16,7 @@ import time
 
 import numpy as np
 
-from .ahnn import AHNN, KINDS, REACHED_DEG, DigitNets
+from .ahnn import AHNN, KINDS, DigitNets, drive
 from .anatomy import tendons
 from .coverage import MARGIN, heldout_draw, network_tendons, teach_step, teacher_path
 from .gainnet import GainNetwork, error, fit, input_size, inputs
@@ -44,17 +44,23 @@ class Features:
                      for k, names in zip(KINDS, network_tendons(model.digit), strict=True)}
 
     def __call__(self, kind, q, goal):
-        return inputs(self.model.lengths(goal), self.model.lengths(q), self.rows[kind])
+        x, deltas = self.both(q, goal)
+        return x, deltas[kind]
+
+    def both(self, q, goal):
+        """(x, {kind: delta}): the two networks share x, built once (as ``AHNN`` does)."""
+        x, change = inputs(self.model.lengths(goal), self.model.lengths(q), slice(None))
+        return x, {kind: change[rows] for kind, rows in self.rows.items()}
 
 
 def _labelled(model, features, states, goals):
     """{kind: (X, Delta, T)}: the inputs of each state and the teacher's activations there."""
     out = {k: ([], [], []) for k in KINDS}
     for q, goal in zip(states, goals, strict=True):
+        x, deltas = features.both(q, goal)
         for kind, target in zip(KINDS, teach_step(model, q, goal, MARGIN)[:2], strict=True):
-            x, delta = features(kind, q, goal)
             out[kind][0].append(x)
-            out[kind][1].append(delta)
+            out[kind][1].append(deltas[kind])
             out[kind][2].append(target)
     return {k: tuple(np.array(a, dtype=float).reshape(len(states), -1) for a in v)
             for k, v in out.items()}
@@ -67,15 +73,10 @@ def digit_ahnn(model, nets):
 
 
 def _rollout(ahnn, model, start, goal):
-    """The states a transition's network steps visit short of ``goal``, and whether the last
-    reached it."""
-    q, visited = model.clamp(start), []
-    for _ in range(ROLLOUT_STEPS):
-        q = ahnn.step(model, q, goal)
-        if max(map(abs, (q - goal).tolist())) <= REACHED_DEG:
-            return visited, True
-        visited.append(q)
-    return visited, False
+    """The states a transition's network steps (``ahnn.drive``, at most ROLLOUT_STEPS)
+    visit short of ``goal``, and whether the last reached it."""
+    path, reached = drive(ahnn, model, model.clamp(start), goal, max_steps=ROLLOUT_STEPS)
+    return (path[:-1] if reached else path), reached
 
 
 def train_digit(model, pairs, *, heldout_share, seed, hidden=None, rounds=None,
