@@ -3,7 +3,7 @@
 ``AHNN.hand_activations`` (two stacked forwards, inputs assembled from the tendon lengths)
 and the same ten networks run one forward each, against the least numpy must do for the same
 nets, two bare ``dot`` calls per net on arrays of the same shapes, in the same run; then the
-gain form's ten networks the same way.
+gain form's ten networks the same two ways.
 Run: ``python bench/bench_ahnn.py``.
 """
 
@@ -59,8 +59,9 @@ def main():
     record("ahnn.hand_command_separate", "the same activations with one forward per network "
            "(ten forwards) vs 20 bare ndarray.dot calls of the same shapes", base, cand)
 
-    # The gain form (the default): ten forwards one by one, each a hidden layer and a gain
-    # matrix; its memo is cleared per call so that every call computes.
+    # The gain form (the default): two stacked forwards (GainStack, the thumb's input padded
+    # beside the fingers'), and the ten forwards one by one (each digit's hidden input
+    # shared by its two networks; the memo cleared per call so that every call computes).
     gain = AHNN.load(form="gain")
     gain_shapes = [(net.V[:, :-1], net.W.reshape(-1, net.W.shape[2])[:, :-1]) for d in DIGITS
                    for net in (gain.nets[d].flex, gain.nets[d].abd)]
@@ -71,14 +72,20 @@ def main():
                                                                strict=True)]
 
     def gain_hand():
-        gain._memos.clear()
         return gain.hand_activations(now, goal)
+
+    def gain_separate():
+        gain._memos.clear()
+        return {d: gain._digit_activations(d, now[d], goal[d]) for d in DIGITS}
 
     base, cand = side_by_side(gain_bare_dots, gain_hand, number=2000)
     record("ahnn.hand_command_gain", "AHNN.hand_activations of the same command with the "
-           "shipped gain-form networks (80 + 10 hidden; ten forwards, memo cleared per call) "
-           "vs 20 bare ndarray.dot calls of their shapes", base, cand)
-
+           "shipped gain-form networks (80 + 10 hidden; two GainStack forwards) vs 20 bare "
+           "ndarray.dot calls of their shapes", base, cand)
+    base, cand = side_by_side(gain_bare_dots, gain_separate, number=2000)
+    record("ahnn.hand_command_gain_separate", "the same gain-form activations with one "
+           "forward per network (ten forwards, memo cleared per call) vs 20 bare "
+           "ndarray.dot calls of their shapes", base, cand)
 
 if __name__ == "__main__":
     main()

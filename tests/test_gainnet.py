@@ -1,5 +1,7 @@
 """The gain-form networks: zero at the goal, training by variable projection, weight files."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -9,7 +11,7 @@ from tendon_hand.core import coverage as cov
 from tendon_hand.core.ahnn import AHNN, KINDS, weights_dir, weights_path
 from tendon_hand.core.anatomy import DIGITS, tendons
 from tendon_hand.core.errors import SpecError
-from tendon_hand.core.gainnet import GainNetwork, error, fit, input_size, inputs
+from tendon_hand.core.gainnet import GainNetwork, GainStack, error, fit, input_size, inputs
 from tendon_hand.core.gaintraining import Features, digit_ahnn, train_digit
 from tendon_hand.core.generalisation import random_postures
 from tendon_hand.core.network import Network
@@ -130,6 +132,57 @@ def test_features_are_all_lengths_the_changes_direction_and_the_networks_length_
     np.testing.assert_allclose(x[16:], change / np.linalg.norm(change))
     rows = [model.tendon_index(t) for t in ("APL", "AP")]
     np.testing.assert_allclose(delta, change[rows])
+
+
+def test_a_gain_stack_is_its_networks_one_by_one_whatever_their_input_lengths():
+    """A stack of a 24-input (8 tendons) and two 21-input (7 tendons) networks: each row is
+    its network's own forward of its unpadded input; a stack of two hidden sizes is refused."""
+    rng = np.random.default_rng(5)
+    widths = [8, 7, 7]
+    nets = []
+    for n in widths:
+        net = GainNetwork.initial(input_size(n), 6, 3, seed=n)
+        net.W = rng.normal(0.0, 2.0, net.W.shape)
+        nets.append(net)
+    stack = GainStack(nets, widths)
+    goals, currents = rng.uniform(0, 1, (3, 8)), rng.uniform(0, 1, (3, 8))
+    goals[1:, 7] = currents[1:, 7] = 0.0  # the padding of the 7-tendon digits
+    x, change = inputs(goals, currents, slice(None))
+    rows = [[0, 3, 5], [1, 2, 6], [0, 4, 6]]
+    got = stack.forward(x, np.array([change[i, r] for i, r in enumerate(rows)]))
+    assert 0.0 < got.mean() < 1.0 and got.std() > 0.05  # clipped, not all 0 or 1
+    for i, (net, n) in enumerate(zip(nets, widths, strict=True)):
+        xi, ci = inputs(goals[i, :n], currents[i, :n], rows[i])
+        np.testing.assert_allclose(got[i], net.forward(xi, ci), atol=1e-12)
+    with pytest.raises(ValueError, match="one hidden and output size"):
+        GainStack([nets[0], GainNetwork.initial(input_size(7), 5, 3)], [8, 7])
+    with pytest.raises(ValueError, match="reads 24 inputs, not 21"):
+        GainStack(nets, [7, 7, 7])
+
+
+def test_a_hand_of_mixed_hidden_sizes_runs_its_networks_one_by_one():
+    """A digit retrained with another hidden size cannot join the stack: the whole hand's
+    activations are then the ten forwards one by one, and still each digit's own."""
+    from tendon_hand.core.postures import posture_angles
+
+    ahnn = AHNN.load(form="gain")
+    nets = dict(ahnn.nets)
+    index = nets["index"]
+    small = GainNetwork.initial(index.flex.shape[0], 12, index.flex.shape[2], seed=2)
+    nets["index"] = dataclasses.replace(index, flex=small)
+    mixed = AHNN(nets)
+    assert mixed._stacked() == [] and ahnn._stacked()
+    models = HAND.models
+    now = {d: models[d].lengths(posture_angles(models[d], "OPEN")) for d in DIGITS}
+    goal = {d: models[d].lengths(posture_angles(models[d], "CLOSE")) for d in DIGITS}
+    whole, stacked = mixed.hand_activations(now, goal), ahnn.hand_activations(now, goal)
+    for d in DIGITS:
+        one = mixed.activations(models[d], posture_angles(models[d], "OPEN"),
+                                posture_angles(models[d], "CLOSE"))
+        assert whole[d] == one
+        if d != "index":
+            np.testing.assert_allclose([stacked[d][t] for t in one], list(one.values()),
+                                       atol=1e-12)
 
 
 def test_labelled_states_give_both_networks_one_input_and_their_own_changes():

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from tendon_hand.core.ahnn import AHNN, KINDS, weights_path
+from tendon_hand.core.ahnn import AHNN, FORMS, KINDS, weights_path
 from tendon_hand.core.anatomy import DIGITS
 from tendon_hand.core.generalisation import Tips
 from tendon_hand.core.network import within_band_counts
@@ -97,9 +97,14 @@ def test_abduction_closed_loop_within_a_millimetre(digit):
     assert two <= 2
 
 
-def test_whole_hand_activations_equal_the_digits_one_by_one():
+@pytest.mark.parametrize("form", FORMS)
+def test_whole_hand_activations_equal_the_digits_one_by_one(form):
+    """Two stacked forwards (NetworkStack, GainStack: the thumb's 24 inputs beside the
+    fingers' 21) give each digit's activations of its own two forwards."""
     from tendon_hand.core.postures import posture_angles
 
+    ahnn = AHNN.load(form=form)
+    assert ahnn._stacked()
     rng = np.random.default_rng(4)
     for start, end in (("OPEN", "CLOSE"), ("HOOK", "OPEN")):
         q0 = {d: posture_angles(MODELS[d], start) for d in DIGITS}
@@ -107,20 +112,21 @@ def test_whole_hand_activations_equal_the_digits_one_by_one():
         q0["index"] = MODELS["index"].clamp(q0["index"] + rng.uniform(0, 30, 4))
         now = {d: MODELS[d].lengths(q0[d]) for d in DIGITS}
         goal = {d: MODELS[d].lengths(q1[d]) for d in DIGITS}
-        whole = AHNN_.hand_activations(now, goal)
+        whole = ahnn.hand_activations(now, goal)
         for d in DIGITS:
-            one = AHNN_.activations(MODELS[d], q0[d], q1[d])
+            one = ahnn.activations(MODELS[d], q0[d], q1[d])
             assert whole[d].keys() == one.keys()
             np.testing.assert_allclose([whole[d][t] for t in one], list(one.values()),
                                        atol=1e-12)
 
 
-def test_whole_hand_activations_follow_new_weights():
+@pytest.mark.parametrize("form", FORMS)
+def test_whole_hand_activations_follow_new_weights(form):
     """The stacked forward copies the ten networks' weights: assigning a network new ones
     restacks, so the whole hand's activations equal the digits' one by one again."""
     from tendon_hand.core.postures import posture_angles
 
-    ahnn = AHNN.load(form="thesis")
+    ahnn = AHNN.load(form=form)
     now = {d: MODELS[d].lengths(posture_angles(MODELS[d], "OPEN")) for d in DIGITS}
     goal = {d: MODELS[d].lengths(posture_angles(MODELS[d], "CLOSE")) for d in DIGITS}
     before = ahnn.hand_activations(now, goal)["index"]

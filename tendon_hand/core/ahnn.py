@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from .anatomy import DIGITS, FINGERS, tendons
-from .gainnet import GainNetwork
+from .gainnet import GainNetwork, GainStack
 from .gainnet import input_size as gain_input_size
 from .gainnet import inputs as gain_inputs
 from .network import NetworkStack
@@ -165,23 +165,30 @@ class AHNN:
         self._noise = None  # None: the form's floor (``noise``)
 
     def _stacked(self):
-        """The five flexion and the five abduction networks each as one NetworkStack.
+        """The five flexion and the five abduction networks each as one stack.
 
-        The thumb's networks have the fingers' shapes (10-n-5 and 4-5-2), so one stack per
-        kind serves the hand. With each stack the rows of its input matrix as indices into
-        the hand's lengths laid end to end (all goals, then all current lengths, digit by
-        digit): one gather builds the input. Empty when the shapes differ and for gain-form
-        networks (``GainNetwork`` has no stacked forward: their ten forwards run one by one).
+        Thesis form: the thumb's networks have the fingers' shapes (10-n-5 and 4-5-2), so
+        one NetworkStack per kind serves the hand. With each stack the rows of its input
+        matrix as indices into the hand's lengths laid end to end (all goals, then all
+        current lengths, digit by digit): one gather builds the input. Gain form: a
+        GainStack per kind (the thumb reads 24 inputs, the fingers 21: they are padded), with
+        the indices of each network's tendons among the hand's length changes laid out
+        8 wide per digit. Empty when the shapes differ (or the forms mix): then the ten
+        forwards run one by one.
         """
         stamps = tuple(getattr(self.nets[d], kind).stamp for d in DIGITS for kind in KINDS)
         if self._stacks is None or self._stacks[0] != stamps:
             offsets = np.cumsum([0] + [len(tendons(d)) for d in DIGITS])
             total = offsets[-1]
             stacks = []
+            gain = [isinstance(getattr(self.nets[d], kind), GainNetwork) for d in DIGITS
+                    for kind in KINDS]
+            if all(gain):
+                self._stacks = (stamps, self._gain_stacks())
+                return self._stacks[1]
             for kind in KINDS:
                 nets = [getattr(self.nets[d], kind) for d in DIGITS]
-                if any(isinstance(n, GainNetwork) for n in nets) or \
-                        len({(n.shape, n.bias) for n in nets}) != 1:
+                if any(gain) or len({(n.shape, n.bias) for n in nets}) != 1:
                     stacks = []
                     break
                 names = [getattr(self.nets[d], f"{kind}_tendons") for d in DIGITS]
@@ -193,18 +200,48 @@ class AHNN:
             self._stacks = (stamps, stacks)
         return self._stacks[1]
 
+    def _gain_stacks(self):
+        """[(GainStack, indices of its tendons among the hand's changes, tendon names)] per
+        kind, or [] when a kind's networks differ in hidden or output size."""
+        widths = [len(tendons(d)) for d in DIGITS]
+        n = max(widths)
+        stacks = []
+        for kind in KINDS:
+            nets = [getattr(self.nets[d], kind) for d in DIGITS]
+            if len({net.shape[1:] for net in nets}) != 1:
+                return []
+            names = [getattr(self.nets[d], f"{kind}_tendons") for d in DIGITS]
+            index = np.array([i * n + _rows(d, tuple(ts)) for i, (d, ts)
+                              in enumerate(zip(DIGITS, names, strict=True))])
+            stacks.append((GainStack(nets, widths), index, names))
+        return stacks
+
     def hand_activations(self, current, goal):
         """{digit: {tendon: activation}} of the whole hand in two stacked forwards.
 
         ``current`` and ``goal`` map each digit to its normalised tendon lengths (all its
-        tendons, ``anatomy.tendons`` order). Equal to :meth:`activations` digit by digit.
+        tendons, ``anatomy.tendons`` order). Equal to :meth:`activations` digit by digit (to
+        rounding).
         """
         stacks = self._stacked()
         if not stacks:
             return {d: self._digit_activations(d, np.asarray(current[d]), np.asarray(goal[d]))
                     for d in DIGITS}
-        flat = np.concatenate([goal[d] for d in DIGITS] + [current[d] for d in DIGITS])
         out = {d: {} for d in DIGITS}
+        if isinstance(stacks[0][0], GainStack):
+            n = stacks[0][0].n
+            laid = np.zeros((2, len(DIGITS), n))  # goals, current lengths; padded with zeros
+            for i, d in enumerate(DIGITS):
+                laid[0, i, :len(goal[d])] = goal[d]
+                laid[1, i, :len(current[d])] = current[d]
+            x, change = gain_inputs(laid[0], laid[1], slice(None))
+            change = change.ravel()
+            for stack, index, names in stacks:
+                for d, ts, y in zip(DIGITS, names, stack.forward(x, change[index]).tolist(),
+                                    strict=True):
+                    out[d].update(zip(ts, y, strict=True))
+            return out
+        flat = np.concatenate([goal[d] for d in DIGITS] + [current[d] for d in DIGITS])
         for stack, rows, names in stacks:
             for d, ts, y in zip(DIGITS, names, stack.forward(flat[rows]).tolist(), strict=True):
                 out[d].update((t, min(max(v, 0.0), 1.0)) for t, v in zip(ts, y, strict=True))

@@ -128,6 +128,45 @@ class GainNetwork:
         return GainNetwork(self.V, self.W)
 
 
+class GainStack:
+    """Gain networks of one hidden and output size, each given its own input, run in one go.
+
+    ``n_tendons``: per network, the tendons of its digit (its input is ``inputs`` of them:
+    goal, current lengths and direction, 3 n). ``forward(X, Delta)`` takes X (m, 3 n_max),
+    ``inputs``' x of the lengths laid out n_max wide (a digit of fewer tendons padded with
+    zeros after its own: its network's weights skip the padding), and Delta (m, n_out); it
+    returns the clipped activations (m, n_out), row i = nets[i].forward of its own input (to
+    rounding), in three batched matmuls instead of 3 m. The stack copies the weights when
+    built; build a new one after retraining.
+    """
+
+    def __init__(self, nets, n_tendons):
+        nets, n_tendons = list(nets), list(n_tendons)
+        shapes = {net.shape[1:] for net in nets}
+        if len(shapes) != 1:
+            raise ValueError(f"a GainStack needs one hidden and output size, got {shapes}")
+        n_hidden, self._k = shapes.pop()
+        self.n = max(n_tendons)
+        self._V = np.zeros((len(nets), n_hidden, 3 * self.n))
+        for i, (net, n) in enumerate(zip(nets, n_tendons, strict=True)):
+            if net.shape[0] != input_size(n):
+                raise ValueError(f"network {i} reads {net.shape[0]} inputs, not "
+                                 f"{input_size(n)} for {n} tendons")
+            for block in range(3):  # goal, current, direction
+                self._V[i, :, block * self.n:block * self.n + n] = \
+                    net._Vx[:, block * n:(block + 1) * n]
+        self._vb = np.stack([net._vb for net in nets])
+        self._Wy = np.stack([net._Wy for net in nets])  # (m, k * k, n_hidden)
+        self._wb = np.stack([net._wb for net in nets])
+
+    def forward(self, X, Delta):
+        """Clipped activations (m, n_out) for X (m, 3 n_max) and Delta (m, n_out)."""
+        Y = np.tanh(np.matmul(self._V, X[:, :, None])[:, :, 0] + self._vb)
+        G = np.matmul(self._Wy, Y[:, :, None])[:, :, 0] + self._wb
+        a = np.matmul(G.reshape(len(G), self._k, self._k), Delta[:, :, None])[:, :, 0]
+        return np.minimum(np.maximum(a, 0.0), 1.0)
+
+
 def _features(V, X, Delta):
     """(hidden outputs Y (P, H), features (P, n_out, H + 1): delta_j * [y, 1])."""
     Y = np.tanh(X @ V[:, :-1].T + V[:, -1])
@@ -187,4 +226,4 @@ def fit(net, X, Delta, T, *, epochs=3000, max_seconds=None, lr=0.01, lr_final=2e
     return best[0], epoch
 
 
-__all__ = ["GainNetwork", "error", "fit", "input_size", "inputs"]
+__all__ = ["GainNetwork", "GainStack", "error", "fit", "input_size", "inputs"]
