@@ -158,7 +158,8 @@ def test_a_transition_the_steps_pace_breaks_is_paced_by_its_own_path():
         span = np.asarray(model.hi) - np.asarray(model.lo)
         unit = span if t["digits"]["thumb"]["pace"] == "range" else np.ones_like(span)
         correction = model.lengths(goal) - model.lengths(step.end)
-        us = signing._even_pace(ahnn, model, step, correction, goal, n, samples, unit)
+        path = signing._sampled_path(ahnn, model, step, correction, goal, n, samples)
+        us = signing._even_pace(*path, n, unit)
         for j, u in enumerate(us, start=a + 1):
             q, _ = signing._along(ahnn, model, step, correction, u, samples)
             np.testing.assert_allclose(timeline.q["thumb"][j], q, atol=1e-6)

@@ -77,6 +77,7 @@ JUMP_DEG = 2.0  # a joint-path step between two samples of a step that may hide 
 # Shares sampled to measure the network step's joint path: as many as the transition has
 # frames, within these bounds (more frames show more of the path between samples).
 SAMPLES = (2, 24)
+PACE_SAMPLES = 8  # per frame interval, a transition's own path sampled to pace it by
 
 
 # --------------------------------------------------------------------------------------------
@@ -248,9 +249,10 @@ def _digit_frames(ahnn, model, step, goal, n, acts_out=None, samples=SAMPLES[0],
         faults = _motion_faults(model, step.start, [q for q, _ in frames], goal, fps)
         if faults[:2] > (False, 1):
             span = _ranges(model)
+            path = _sampled_path(ahnn, model, step, correction, goal, n, samples)
             for name, unit in (("range", span), ("degrees", np.ones_like(span))):
                 even = [_along(ahnn, model, step, correction, u, samples) for u in
-                        _even_pace(ahnn, model, step, correction, goal, n, samples, unit)]
+                        _even_pace(*path, n, unit)]
                 found = _motion_faults(model, step.start, [q for q, _ in even], goal, fps)
                 if found < faults:
                     frames, faults, pace = even, found, name
@@ -268,17 +270,23 @@ def _along(ahnn, model, step, correction, u, samples):
     return model.pose(model.lengths(q) + u * correction), s
 
 
-def _even_pace(ahnn, model, step, correction, goal, n, samples, unit):
-    """The u of frames 1..n-1 where the transition's own path (``_along``, sampled at 2n
-    points, at least 24) has gone smoothstep(j / n) of its length, the joints' changes
-    measured in ``unit`` (per joint: its range, or 1 for degrees)."""
-    k = max(2 * n, 24)
-    us = np.linspace(0.0, 1.0, k + 1)
-    path = ([np.asarray(step.start, dtype=float)]
-            + [_along(ahnn, model, step, correction, u, samples)[0] for u in us[1:-1]]
-            + [np.asarray(goal, dtype=float)])
-    length = np.concatenate([[0.0], np.cumsum(np.linalg.norm(
-        np.diff(np.array(path) / unit, axis=0), axis=1))])
+def _sampled_path(ahnn, model, step, correction, goal, n, samples):
+    """(u, joint angles) of a transition's own path (``_along``) at PACE_SAMPLES points per
+    frame interval, at least 48: sparser samples miss its turns (at 2 per interval 17 of the
+    thumb's transitions at 120 fps kept two velocity peaks, at 8 six)."""
+    us = np.linspace(0.0, 1.0, max(PACE_SAMPLES * n, 48) + 1)
+    return us, np.array([np.asarray(step.start, dtype=float)]
+                        + [_along(ahnn, model, step, correction, u, samples)[0]
+                           for u in us[1:-1]]
+                        + [np.asarray(goal, dtype=float)])
+
+
+def _even_pace(us, path, n, unit):
+    """The u of frames 1..n-1 where the sampled path (``_sampled_path``) has gone
+    smoothstep(j / n) of its length, the joints' changes measured in ``unit`` (per joint:
+    its range, or 1 for degrees)."""
+    length = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path / unit, axis=0),
+                                                             axis=1))])
     return np.interp([smoothstep(j / n) * length[-1] for j in range(1, n)], length, us)
 
 
