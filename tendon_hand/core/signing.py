@@ -273,7 +273,7 @@ def _along(ahnn, model, step, correction, u, samples):
 def _sampled_path(ahnn, model, step, correction, goal, n, samples):
     """(u, joint angles) of a transition's own path (``_along``) at PACE_SAMPLES points per
     frame interval, at least 48: sparser samples miss its turns (at 2 per interval 17 of the
-    thumb's transitions at 120 fps kept two velocity peaks, at 8 six)."""
+    thumb's transitions at 120 fps kept two velocity peaks, at 8 eight)."""
     us = np.linspace(0.0, 1.0, max(PACE_SAMPLES * n, 48) + 1)
     return us, np.array([np.asarray(step.start, dtype=float)]
                         + [_along(ahnn, model, step, correction, u, samples)[0]
