@@ -87,5 +87,6 @@ def main():
            "forward per network (ten forwards, memo cleared per call) vs 20 bare "
            "ndarray.dot calls of their shapes", base, cand)
 
+
 if __name__ == "__main__":
     main()

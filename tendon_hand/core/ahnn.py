@@ -178,14 +178,14 @@ class AHNN:
         """
         stamps = tuple(getattr(self.nets[d], kind).stamp for d in DIGITS for kind in KINDS)
         if self._stacks is None or self._stacks[0] != stamps:
-            offsets = np.cumsum([0] + [len(tendons(d)) for d in DIGITS])
-            total = offsets[-1]
-            stacks = []
             gain = [isinstance(getattr(self.nets[d], kind), GainNetwork) for d in DIGITS
                     for kind in KINDS]
             if all(gain):
                 self._stacks = (stamps, self._gain_stacks())
                 return self._stacks[1]
+            offsets = np.cumsum([0] + [len(tendons(d)) for d in DIGITS])
+            total = offsets[-1]
+            stacks = []
             for kind in KINDS:
                 nets = [getattr(self.nets[d], kind) for d in DIGITS]
                 if any(gain) or len({(n.shape, n.bias) for n in nets}) != 1:
@@ -204,16 +204,16 @@ class AHNN:
         """[(GainStack, indices of its tendons among the hand's changes, tendon names)] per
         kind, or [] when a kind's networks differ in hidden or output size."""
         widths = [len(tendons(d)) for d in DIGITS]
-        n = max(widths)
         stacks = []
         for kind in KINDS:
             nets = [getattr(self.nets[d], kind) for d in DIGITS]
             if len({net.shape[1:] for net in nets}) != 1:
                 return []
+            stack = GainStack(nets, widths)
             names = [getattr(self.nets[d], f"{kind}_tendons") for d in DIGITS]
-            index = np.array([i * n + _rows(d, tuple(ts)) for i, (d, ts)
+            index = np.array([i * stack.n + _rows(d, tuple(ts)) for i, (d, ts)
                               in enumerate(zip(DIGITS, names, strict=True))])
-            stacks.append((GainStack(nets, widths), index, names))
+            stacks.append((stack, index, names))
         return stacks
 
     def hand_activations(self, current, goal):

@@ -140,8 +140,7 @@ class _Step:
         # The path is measured in shares of each joint's range: how fast a joint may go
         # scales with its range (docs/motion.md), so a small joint moving alone (the
         # thumb's CMC, 21 degrees) gets as much time per share as a large one.
-        steps = np.linalg.norm(np.diff(np.array(q_nodes) / _ranges(model), axis=0), axis=1)
-        path = np.concatenate([[0.0], np.cumsum(steps)])
+        path = _path_length(np.array(q_nodes), _ranges(model))
         self.nodes = (np.array(s_nodes), q_nodes, path, jumps)
 
     def point(self, ahnn, model, r, samples):
@@ -159,6 +158,13 @@ class _Step:
             return q_nodes[k] + f * (q_nodes[k + 1] - q_nodes[k]), float(shares[k])
         s = float(shares[k] + f * (shares[k + 1] - shares[k]))
         return self.at(ahnn, model, s), s
+
+
+def _path_length(points, unit):
+    """The length of the path through ``points`` (k, n_dofs) up to each point (k,), the
+    joints' changes measured in ``unit`` (per joint)."""
+    return np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points / unit, axis=0),
+                                                            axis=1))])
 
 
 def _ranges(model):
@@ -285,8 +291,7 @@ def _even_pace(us, path, n, unit):
     """The u of frames 1..n-1 where the sampled path (``_sampled_path``) has gone
     smoothstep(j / n) of its length, the joints' changes measured in ``unit`` (per joint:
     its range, or 1 for degrees)."""
-    length = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path / unit, axis=0),
-                                                             axis=1))])
+    length = _path_length(path, unit)
     return np.interp([smoothstep(j / n) * length[-1] for j in range(1, n)], length, us)
 
 
